@@ -1,4 +1,4 @@
-"""Atmosphere, gravity and wind packed into one float64 array, read by @njit accessors.
+"""Atmosphere, gravity and wind packed into one float64 array, read by compiled (`@kernel`) accessors.
 
 `pack_environment()` runs once when a model is compiled; the accessors run inside the right-hand side
 and never allocate. Inertial frame z up: `z` is the geometric altitude [m] (architecture.md).
@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import Param, ParamTable
@@ -186,7 +186,7 @@ def pack_environment(gravity=(0.0, 0.0, -9.80665), atmosphere: dict | None = Non
     return np.concatenate(parts)
 
 
-@njit(cache=True)
+@kernel
 def env_gravity(env, out3):
     """Write the gravity vector [m/s^2] (inertial, z up) into out3 (3,). Example: module docstring."""
     out3[0] = env[_G]
@@ -194,7 +194,7 @@ def env_gravity(env, out3):
     out3[2] = env[_G + 2]
 
 
-@njit(cache=True)
+@kernel
 def _table_lookup(env, z, col):
     """Linear interpolation of table column col at geometric altitude z [m] on the uniform geopotential
     grid (index by division, no search)."""
@@ -219,7 +219,7 @@ def _table_lookup(env, z, col):
     return y0 + f * (y1 - y0)
 
 
-@njit(cache=True)
+@kernel
 def env_density(env, z):
     """Air density [kg/m^3] at altitude z [m]. Example: module docstring."""
     if env[_ATM] == 0.0:
@@ -227,7 +227,7 @@ def env_density(env, z):
     return math.exp(_table_lookup(env, z, 0))
 
 
-@njit(cache=True)
+@kernel
 def env_temperature(env, z):
     """Air temperature [K] at altitude z [m]. Example: module docstring."""
     if env[_ATM] == 0.0:
@@ -235,7 +235,7 @@ def env_temperature(env, z):
     return _table_lookup(env, z, 1)
 
 
-@njit(cache=True)
+@kernel
 def env_sound_speed(env, z):
     """Speed of sound [m/s] at altitude z [m]. Example: module docstring."""
     if env[_ATM] == 0.0:
@@ -243,7 +243,7 @@ def env_sound_speed(env, z):
     return _table_lookup(env, z, 2)
 
 
-@njit(cache=True)
+@kernel
 def env_viscosity(env, z):
     """Dynamic viscosity [Pa s] at altitude z [m]. Example: module docstring."""
     if env[_ATM] == 0.0:
@@ -251,7 +251,7 @@ def env_viscosity(env, z):
     return _table_lookup(env, z, 3)
 
 
-@njit(cache=True)
+@kernel
 def _profile_index(env, z):
     """Segment index i and fraction f of altitude z in the wind profile (f clamped to [0, 1])."""
     n = int(env[_NPROF])
@@ -273,7 +273,7 @@ def _profile_index(env, z):
     return lo, (z - za) / (zb - za), True
 
 
-@njit(cache=True)
+@kernel
 def wind_components(env, z, t):
     """Wind velocity [m/s] (inertial) at altitude z [m], time t [s] as a tuple (wx, wy, wz); used by
     kernels that must not allocate. Example: module docstring (env_wind)."""
@@ -305,7 +305,7 @@ def wind_components(env, z, t):
     return wx, wy, wz
 
 
-@njit(cache=True)
+@kernel
 def wind_rate_components(env, z, t, vz):
     """Material rate of the wind [m/s^2] seen by a point at altitude z [m] moving up at vz [m/s]:
     dw/dt = dw/dt|_z + vz dw/dz, as a tuple (the profile is held constant outside its range, so its
@@ -335,7 +335,7 @@ def wind_rate_components(env, z, t, vz):
     return rx, ry, rz
 
 
-@njit(cache=True)
+@kernel
 def env_wind(env, z, t, out3):
     """Write the wind velocity [m/s] (inertial) at altitude z [m], time t [s] into out3 (3,).
     Example: module docstring."""
@@ -345,7 +345,7 @@ def env_wind(env, z, t, out3):
     out3[2] = wz
 
 
-@njit(cache=True)
+@kernel
 def env_wind_rate(env, z, t, vz, out3):
     """Write dw/dt [m/s^2] of the wind seen by a point at altitude z [m] moving up at vz [m/s] into
     out3: the material rate dw/dt|_z + vz dw/dz (apparent-mass forces in unsteady wind).
@@ -356,7 +356,7 @@ def env_wind_rate(env, z, t, vz, out3):
     out3[2] = rz
 
 
-@njit(cache=True)
+@kernel
 def env_along(env, z, t, wind, rho):
     """Wind [m/s] and density [kg/m^3] at altitudes z [m] and times t [s] (arrays), into wind (n, 3), rho (n,).
 
@@ -367,10 +367,6 @@ def env_along(env, z, t, wind, rho):
     >>> w[:, 0].tolist(), r.tolist()
     ([3.0, 3.0], [1.1, 1.1])
     """
-    w3 = np.zeros(3)
     for i in range(z.shape[0]):
-        env_wind(env, z[i], t[i], w3)
-        wind[i, 0] = w3[0]
-        wind[i, 1] = w3[1]
-        wind[i, 2] = w3[2]
+        env_wind(env, z[i], t[i], wind[i])
         rho[i] = env_density(env, z[i])

@@ -1,5 +1,5 @@
 """Force families. Each family is one module with a parameter table, a description class, a pack()
-and an @njit kernel; `FAMILIES` lists them in the order the right-hand side applies them.
+and a compiled kernel (`kanemb.kernels.jit.kernel`); `FAMILIES` lists them in the order the right-hand side applies them.
 
 >>> [k for k in ("gravity", "drag", "parachute", "canopy_contact") if k in FORCE_CLASSES]
 ['gravity', 'drag', 'parachute', 'canopy_contact']

@@ -8,7 +8,7 @@ value (linear interpolation, held constant outside the table).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
@@ -122,7 +122,7 @@ def pack_damping(forces, ctx):
     return {"dt_P": P, "dt_I": I}
 
 
-@njit(cache=True)
+@kernel
 def load_value(t, P, I, tab, i, R, out):
     """The load vector of row i at time t in inertial axes."""
     n = I[i, 3]
@@ -153,7 +153,7 @@ def load_value(t, P, I, tab, i, R, out):
             out[j] = Rk[j, 0] * a + Rk[j, 1] * b + Rk[j, 2] * c
 
 
-@njit(cache=True)
+@kernel
 def apply_forces(t, P, I, tab, R, r, v, w, F, T, out, t3):
     pos = t3[0]
     vel = t3[1]
@@ -167,7 +167,7 @@ def apply_forces(t, P, I, tab, R, r, v, w, F, T, out, t3):
             out[i, j] = f[j]
 
 
-@njit(cache=True)
+@kernel
 def apply_torques(t, P, I, tab, R, T, out, t3):
     f = t3[0]
     for i in range(P.shape[0]):
@@ -178,7 +178,7 @@ def apply_torques(t, P, I, tab, R, T, out, t3):
             out[i, j] = f[j]
 
 
-@njit(cache=True)
+@kernel
 def apply_damping(P, I, w, T, out):
     for i in range(P.shape[0]):
         k = I[i, 0]

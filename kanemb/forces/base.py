@@ -1,7 +1,7 @@
 """Base class of force descriptions and the compile context that force families pack against.
 
 A force family is one module in kanemb/forces/: a ParamTable, a description class deriving from Force,
-a `pack(forces, ctx)` returning the family's arrays, its channel list, and an @njit kernel.
+a `pack(forces, ctx)` returning the family's arrays, its channel list, and a compiled kernel (`kanemb.kernels.jit.kernel`).
 """
 from __future__ import annotations
 

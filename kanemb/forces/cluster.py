@@ -19,7 +19,7 @@ column   content
 15       total angle of attack [rad]
 =======  =======================================================================
 
-This module provides two force kernels (both ``@njit(cache=True)``, no allocation inside):
+This module provides two force kernels (both ``@kernel``: compiled without reference counting, no allocation inside):
 
 * :func:`interference` writes ``factor[i]``, the drag-efficiency multiplier that the canopy family
   applies to canopy ``i``'s aerodynamic force (1 = isolated canopy), and **adds** the pairwise lateral
@@ -48,7 +48,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.params import Param, ParamTable
 
@@ -275,7 +275,7 @@ def make_cstate(pos, Dp, CdS, q, v=(0.0, 0.0, -1.0), axis=None, inflation=1.0, r
 # Pure helpers
 
 
-@njit(cache=True)
+@kernel
 def _proximity(s):
     """Proximity psi(s) of a pair whose surface gap is s interaction ranges (s = gap / (lambda Dref)).
 
@@ -290,7 +290,7 @@ def _proximity(s):
     return 1.0 + (_PSI_MAX - 1.0) * a / (1.0 + a)
 
 
-@njit(cache=True)
+@kernel
 def _rim_shadow(ai, aj):
     """Fraction of canopy i's rim (radius ai) that a touching neighbour of radius aj shadows [-].
 
@@ -302,7 +302,7 @@ def _rim_shadow(ai, aj):
     return math.asin(aj / (ai + aj)) / math.pi
 
 
-@njit(cache=True)
+@kernel
 def _pair_geometry(cstate, i, j, weps):
     """Geometry of pair (i, j): returns (dist, rlat, dlx, dly, dlz, gap).
 
@@ -335,7 +335,7 @@ def _pair_geometry(cstate, i, j, weps):
     return dist, rlat, dlx, dly, dlz, gap
 
 
-@njit(cache=True)
+@kernel
 def _cross_add(T, b, rx, ry, rz, fx, fy, fz):
     """T[b] += r x f."""
     T[b, 0] += ry * fz - rz * fy
@@ -347,7 +347,7 @@ def _cross_add(T, b, rx, ry, rz, fx, fy, fz):
 # Kernels
 
 
-@njit(cache=True)
+@kernel
 def interference(P1, cstate, rb, factor, F, T, out_i):
     """Cluster aerodynamic interference: drag-efficiency factors and lateral repulsion.
 
@@ -470,7 +470,7 @@ def interference(P1, cstate, rb, factor, F, T, out_i):
         out_i[i, 6] = nn
 
 
-@njit(cache=True)
+@kernel
 def contact(P2, cstate, rb, F, T, out_c):
     """Canopy-canopy contact between sphere proxies; forces **added** to F, T (nb, 3).
 
@@ -576,7 +576,7 @@ def contact(P2, cstate, rb, F, T, out_c):
                 out_c[j, 1] = delta
 
 
-@njit(cache=True)
+@kernel
 def pair_distances(cstate, out):
     """Centre-to-centre distances [m] of all canopy pairs, written to out (nc (nc - 1) / 2,) in the
     order (0,1), (0,2), ..., (0,nc-1), (1,2), ... (see :func:`pair_index`).
@@ -606,7 +606,7 @@ def pair_index(nc: int) -> np.ndarray:
     return np.array([(i, j) for i in range(nc) for j in range(i + 1, nc)], dtype=np.int64).reshape(-1, 2)
 
 
-@njit(cache=True)
+@kernel
 def cluster_efficiency(cstate, factor):
     """Cluster drag efficiency [-]: sum_i factor_i CdS_i / sum_i CdS_i (= sum of effective drag areas /
     (N x isolated) for identical canopies); 1.0 when no canopy has drag area.

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.params import REQUIRED, Param, ParamTable
 from kanemb.environment import env_density, env_wind
@@ -52,7 +52,7 @@ def pack(forces, ctx):
     return {"dr_P": P, "dr_I": I}
 
 
-@njit(cache=True)
+@kernel
 def apply(t, P, I, env, R, r, v, w, F, T, out, t3):
     pos = t3[0]
     vel = t3[1]

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.params import Param, ParamTable
 from kanemb.forces.base import Channel, Force
@@ -31,7 +31,7 @@ def pack(forces, ctx):
     return {"grav_on": np.int64(1 if on else 0)}
 
 
-@njit(cache=True)
+@kernel
 def apply(on, g, m, F):
     """F[k] += m[k] g for all links (m is zero for massless intermediate frames)."""
     if on == 0:

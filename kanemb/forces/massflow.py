@@ -13,7 +13,7 @@ With exchange 'body' at the CM and no external torque, the body's angular moment
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
@@ -89,7 +89,7 @@ def pack(forces, ctx):
     return {"mf_P": P, "mf_I": I}
 
 
-@njit(cache=True)
+@kernel
 def apply_mass(t, P, I, env, base_inertia, R, r, v, w, m, Ib, mdot, Idot, F, T, out, t3):
     """Update m, Ib, mdot, Idot for flowing bodies and add the reactive thrust to F, T."""
     p = t3[0]

@@ -1,7 +1,7 @@
 """Parachute canopy force family: inflation (filling, reefing), quasi-steady aerodynamics with a payload
 wake, apparent (added) mass and included (variable) air mass. Physics and sources: docs/prps.md.
 
-Kernels (all @njit(cache=True), no allocation, loops over canopies):
+Kernels (all `@kernel`: no allocation, no reference counting, loops over canopies):
 - ``canopy_state`` fills ``cstate (nc, 16)`` (columns in CSTATE_COLUMNS) for the cluster-interference
   model and the contact proxies;
 - ``apply`` adds aerodynamic forces/torques and the apparent-mass matrix plus every velocity- and
@@ -33,7 +33,7 @@ True
 >>> round(float(m[0]), 1), float(md[0])               # included air [kg], fully open: no rate
 (89.0, 0.0)
 
-Helpers (also @njit): filling model, tables, wake deficit, added-mass coefficients.
+Helpers (also `@kernel`): filling model, tables, wake deficit, added-mass coefficients.
 
 >>> P, I, tab = pack([{"D0": 10.0, "t_line_stretch": 1.0, "v_line_stretch": 40.0}], [0], [-1])
 >>> [round(float(c), 3) for c in fill_cds(2.0, P, 0, 0, 0.0)]   # half of t_f = 2 s, exponent 2
@@ -50,7 +50,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
@@ -318,7 +318,7 @@ def pack(rows: list, canopy_body_index: list, payload_body_index: list):
 # Pure helpers (scalars and 3-tuples only: no heap allocation inside the right-hand side)
 
 
-@njit(cache=True)
+@kernel
 def table_interp(tab, off, n, x):
     """Linear interpolation, clamped at both ends, of the table stored as tab[off:off+n] (x, increasing)
     and tab[off+n:off+2n] (values). Example: tests/parachute/test_parachute.py."""
@@ -340,17 +340,17 @@ def table_interp(tab, off, n, x):
     return tab[off + n + lo] + f * (tab[off + n + hi] - tab[off + n + lo])
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _rot(R, x, y, z):
     """R (3,3) times the body vector (x, y, z), as a tuple."""
     return (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z,
@@ -358,14 +358,14 @@ def _rot(R, x, y, z):
             R[2, 0] * x + R[2, 1] * y + R[2, 2] * z)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _axi(mn, ma, e, x):
     """Axisymmetric tensor applied to x: (mn 1 + (ma - mn) e e^T) x (e unit)."""
     s = (ma - mn) * _dot(e, x)
     return (mn * x[0] + s * e[0], mn * x[1] + s * e[1], mn * x[2] + s * e[2])
 
 
-@njit(cache=True)
+@kernel
 def _seg(x, s, tf, frm, to, j):
     """Value and rate of one filling segment from `frm` to `to` starting at s over tf with exponent j."""
     if tf <= 0.0 or x >= s + tf:
@@ -376,7 +376,7 @@ def _seg(x, s, tf, frm, to, j):
     return frm + (to - frm) * u ** j, (to - frm) * j * u ** (j - 1.0) / tf
 
 
-@njit(cache=True)
+@kernel
 def fill_cds(t, P, i, nreef, v_fallback):
     """Drag area CdS [m^2] and its rate dCdS/dt [m^2/s] of canopy i at time t [s].
 
@@ -428,7 +428,7 @@ def fill_cds(t, P, i, nreef, v_fallback):
     return c, rate
 
 
-@njit(cache=True)
+@kernel
 def wake_deficit(x_over_d, theta, amp, expo, dmax, half_angle):
     """Payload-wake velocity deficit [-] at x_over_d payload diameters downstream and angle theta [rad]
     off the wake axis: min(dmax, amp (x/d)^-expo) exp(-(theta/half_angle)^2); 0 upstream (x <= 0).
@@ -443,7 +443,7 @@ def wake_deficit(x_over_d, theta, amp, expo, dmax, half_angle):
     return d0 * math.exp(-(theta / half_angle) ** 2)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _kinematics(t, P, I, tab, env, Rb, rb, vb, wb, i, crow):
     """Fill one cstate row and return what apply() needs:
     (cds, dcds, vrel_eff (3-tuple), speed_eff, wake_factor, rho, e, aero offset a_N, b)."""
@@ -502,7 +502,7 @@ def _kinematics(t, P, I, tab, env, Rb, rb, vb, wb, i, crow):
     return cds, dcds, vr, speed, wf, rho, e, aN, b
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _axi_el(mn, ma, e, r, c):
     """Element (r, c) of mn 1 + (ma - mn) e e^T."""
     v = (ma - mn) * e[r] * e[c]
@@ -511,7 +511,7 @@ def _axi_el(mn, ma, e, r, c):
     return v
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _skew(p, r, c):
     """Element (r, c) of [p x] (the matrix with [p x] y = p x y)."""
     if r == 0:
@@ -521,7 +521,7 @@ def _skew(p, r, c):
     return -p[1] if c == 0 else (p[0] if c == 1 else 0.0)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def added_mass_coefficients(P, i, rho, s, sdot):
     """Apparent masses and inertias of canopy i and their rates, for density rho [kg/m^3], inflated
     fraction s = CdS/cds_full [-] and its rate sdot [1/s]:
@@ -540,7 +540,7 @@ def added_mass_coefficients(P, i, rho, s, sdot):
     return (ma * s15, mn * s15, ir * s15 * s, ip * s15 * s, ma * g3, mn * g3, ir * g5, ip * g5)
 
 
-@njit(cache=True)
+@kernel
 def canopy_state(t, P, I, tab, env, Rb, rb, vb, wb, cstate):
     """Fill cstate (nc, NCSTATE) [columns CSTATE_COLUMNS]: projected diameter [m], CdS before
     interference [m^2], aero reference point position [m] and velocity [m/s] (inertial), canopy axis
@@ -550,7 +550,7 @@ def canopy_state(t, P, I, tab, env, Rb, rb, vb, wb, cstate):
         _kinematics(t, P, I, tab, env, Rb, rb, vb, wb, i, cstate[i])
 
 
-@njit(cache=True)
+@kernel
 def apply(t, P, I, tab, env, Rb, rb, vb, wb, cstate, factor, F, T, Aadd, out):
     """ADD each canopy's aerodynamic force [N] and torque about the CM [N m] (inertial) to F[b], T[b],
     its apparent-mass matrix about the CM (6x6, inertial, [lin; ang]) to Aadd[b], and every other
@@ -688,7 +688,7 @@ def apply(t, P, I, tab, env, Rb, rb, vb, wb, cstate, factor, F, T, Aadd, out):
         o[_CH_MI] = _included_mass(P, i, rho, s, 0.0)[0]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _included_mass(P, i, rho, s, sdot):
     """Included air of canopy i: (mass [kg], its rate [kg/s], axial and transverse inertia about its
     centroid [kg m^2] and their rates). Volume of a half-ellipsoid (2/3) pi R^2 h, R = Dp/2 and h both
@@ -703,7 +703,7 @@ def _included_mass(P, i, rho, s, sdot):
     return mf * s15, mf * 1.5 * rs * sdot, iax * s15 * s, itr * s15 * s, iax * 2.5 * s15 * sdot, itr * 2.5 * s15 * sdot
 
 
-@njit(cache=True)
+@kernel
 def apply_mass(t, P, I, tab, env, rb, vb, cstate, m, Ib, mdot, Idot, vexch):
     """ADD each canopy's included air (variable mass) to its body: m[b] [kg], Ib[b] (3x3 body axes about
     the CM, with the parallel-axis term of the centroid at am_center) [kg m^2], mdot[b] [kg/s],

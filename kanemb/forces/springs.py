@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
@@ -134,7 +134,7 @@ def pack_joint_springs(forces, ctx):
     return {"js_P": P, "js_I": I}
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def spring_law(k, c, x, xdot, preload, tension_only):
     """Spring force for extension x [m or rad] and rate xdot: positive in tension."""
     ts = preload + k * x
@@ -146,7 +146,7 @@ def spring_law(k, c, x, xdot, preload, tension_only):
     return t
 
 
-@njit(cache=True)
+@kernel
 def point_state(link, p, R, r, v, w, pos, vel):
     """Inertial position and velocity of a CM-relative body point p (world: p is inertial)."""
     if link < 0:
@@ -165,7 +165,7 @@ def point_state(link, p, R, r, v, w, pos, vel):
         pos[i] += r[link, i]
 
 
-@njit(cache=True)
+@kernel
 def add_point_force(link, pos, f, r, F, T):
     """Add force f [N] applied at inertial point pos to link's CM force and torque."""
     if link < 0:
@@ -181,7 +181,7 @@ def add_point_force(link, pos, f, r, F, T):
     T[link, 2] += dx * f[1] - dy * f[0]
 
 
-@njit(cache=True)
+@kernel
 def apply_springs(P, I, R, r, v, w, F, T, out, t3):
     pa = t3[0]
     pb = t3[1]
@@ -219,7 +219,7 @@ def apply_springs(P, I, R, r, v, w, F, T, out, t3):
             out[i, 6 + j] = pb[j]
 
 
-@njit(cache=True)
+@kernel
 def apply_joint_springs(P, I, x, nq, link_parent, link_sp, link_sc, R, r, Q, out):
     for i in range(P.shape[0]):
         s = x[I[i, 0]]

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.kernels.rotation import mul33
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def assemble(M, D):
     """Fill D.Mm (nu x nu) and D.rhs (nu) from the kinematics and loads already in D.
 
@@ -132,7 +132,7 @@ def assemble(M, D):
             rhs[a] = 0.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _add_added_mass(M, D, k, s0, s1):
     sup_idx = M.sup_idx
     D_alr = D.alr
@@ -188,7 +188,7 @@ def _add_added_mass(M, D, k, s0, s1):
         D.rhs[a] -= s
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def cholesky_solve(Mm, rhs, L, out):
     """Solve Mm out = rhs for SPD Mm by Cholesky into L (no allocation). Returns False if not SPD."""
     n = rhs.shape[0]

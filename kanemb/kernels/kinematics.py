@@ -19,14 +19,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.kernels.rotation import mul33, axis_angle_matrix, cross, matmul3, matmul3T, matvec, quat_to_matrix
 
 FREE, BALL, UNIVERSAL, REVOLUTE, PRISMATIC, FIXED = 0, 1, 2, 3, 4, 5
 
 
-@njit(cache=True)
+@kernel
 def joint_relative(jt, q, u, qa, ua, ax1, ax2, Rj, d, Hw, Hv, cw, cv, tmpR):
     """Relative kinematics of one joint in P-frame components.
 
@@ -93,7 +93,7 @@ def joint_relative(jt, q, u, qa, ua, ax1, ax2, Rj, d, Hw, Hv, cw, cv, tmpR):
                 Rj[i, j] = 1.0 if i == j else 0.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _quat_matrix(q, a):
     """Rotation matrix (row-major 9-tuple) of quaternion q[a:a+4] (same arithmetic as quat_to_matrix)."""
     w, x, y, z = q[a], q[a + 1], q[a + 2], q[a + 3]
@@ -104,7 +104,7 @@ def _quat_matrix(q, a):
             s * (x * z - w * y), s * (y * z + w * x), 1.0 - s * (x * x + y * y))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _axis_matrix(ax, angle):
     """Rodrigues matrix (row-major 9-tuple) about unit axis ax (same arithmetic as axis_angle_matrix)."""
     c = math.cos(angle)
@@ -116,7 +116,7 @@ def _axis_matrix(ax, angle):
             z * x * t - y * s, z * y * t + x * s, c + z * z * t)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def forward_kinematics(M, D, x):
     """Fill D.R, D.r, D.v, D.w, D.Om, D.Vp, D.ar, D.alr for state x = [q; u] (CM-origin links).
 
@@ -402,7 +402,7 @@ def forward_kinematics(M, D, x):
         D_ar[k, 0], D_ar[k, 1], D_ar[k, 2] = ar0, ar1, ar2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def quaternion_rates(M, x, xdot, gain):
     """qdot for all joints: free/ball quaternion kinematics with norm control, others q' = u."""
     nq = M.nq
@@ -424,7 +424,7 @@ def quaternion_rates(M, x, xdot, gain):
             xdot[qa] = x[ua]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _quat_dot(x, qa, wa, xdot, gain):
     # qdot = 1/2 q (x) (0, w_C) + gain (1 - |q|^2) q : the second term pulls |q| back to 1
     w, a, b, c = x[qa], x[qa + 1], x[qa + 2], x[qa + 3]
@@ -436,7 +436,7 @@ def _quat_dot(x, qa, wa, xdot, gain):
     xdot[qa + 3] = 0.5 * (w * r + a * q_ - b * p) + k * c
 
 
-@njit(cache=True)
+@kernel
 def normalize_quaternions(M, x):
     """Renormalise every quaternion in x in place (done between steps, not inside the RHS)."""
     nl = M.link_parent.shape[0]

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.environment import env_gravity
 from kanemb.forces import applied, cluster, drag, gravity, massflow, parachute, springs
@@ -48,7 +48,7 @@ def make_data(M, locked=None, nchan=None) -> DataArrays:
     )
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _loads_body(t, x, M, D):
     forward_kinematics(M, D, x)
     nl = M.link_parent.shape[0]
@@ -98,33 +98,33 @@ def _loads_body(t, x, M, D):
         applied.apply_damping(M.dt_P, M.dt_I, D.w, D.T, D.out5)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _evaluate_body(t, x, M, D):
     _loads_body(t, x, M, D)
     assemble(M, D)
     return cholesky_solve(D.Mm, D.rhs, D.L, D.udot)
 
 
-@njit(cache=True)
+@kernel
 def evaluate_loads(t, x, M, D):
     """Kinematics and all compiled loads at (t, x), stopping before assembly (Python loads go next)."""
     _loads_body(t, x, M, D)
 
 
-@njit(cache=True)
+@kernel
 def solve_loaded(M, D):
     """Assemble Kane's equations from the loads in D and solve for D.udot. False if singular."""
     assemble(M, D)
     return cholesky_solve(D.Mm, D.rhs, D.L, D.udot)
 
 
-@njit(cache=True)
+@kernel
 def evaluate(t, x, M, D):
     """Evaluate everything at (t, x); D.udot holds the generalized accelerations. False if singular."""
     return _evaluate_body(t, x, M, D)
 
 
-@njit(cache=True)
+@kernel
 def rhs(t, x, M, D, xdot):
     """xdot = f(t, x) into xdot; returns False when the mass matrix is not positive definite.
 

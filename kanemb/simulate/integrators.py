@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.kernels.kinematics import normalize_quaternions
 from kanemb.kernels.rhs import evaluate, rhs
@@ -36,7 +36,7 @@ D1, D3, D4 = -12715105075.0 / 11282082432.0, 87487479700.0 / 32700410799.0, -106
 D5, D6, D7 = 701980252875.0 / 199316789632.0, -1453857185.0 / 822651844.0, 69997945.0 / 29380423.0
 
 
-@njit(cache=True)
+@kernel
 def dense(rc, th, out):
     """Interpolated state at fraction th of the last step (rc: 5 x n dense-output coefficients)."""
     th1 = 1.0 - th
@@ -44,13 +44,13 @@ def dense(rc, th, out):
         out[i] = rc[0, i] + th * (rc[1, i] + th1 * (rc[2, i] + th * (rc[3, i] + th1 * rc[4, i])))
 
 
-@njit(cache=True)
+@kernel
 def _event_g(M, D, i, t, x):
     v = signal_value(M, D, M.ev_kind[i], M.ev_a[i], M.ev_b[i], M.ev_c[i], t, x)
     return M.ev_dir[i] * (v - M.ev_thr[i])
 
 
-@njit(cache=True)
+@kernel
 def event_values(M, D, t, x, g):
     """g_i = dir_i (signal_i - threshold_i): an event's condition holds when g_i >= 0."""
     evaluate(t, x, M, D)
@@ -58,7 +58,7 @@ def event_values(M, D, t, x, g):
         g[i] = _event_g(M, D, i, t, x)
 
 
-@njit(cache=True)
+@kernel
 def _locate(M, D, rc, t0, h, ev_active, g0, g1, xs, tol):
     """Earliest event root in (t0, t0 + h] by the Illinois method on the dense output.
 
@@ -98,7 +98,7 @@ def _locate(M, D, rc, t0, h, ev_active, g0, g1, xs, tol):
     return best, best_th
 
 
-@njit(cache=True)
+@kernel
 def _error_norm(x, xn, k1, k3, k4, k5, k6, k7, h, rtol, atol):
     s = 0.0
     n = x.shape[0]
@@ -109,7 +109,7 @@ def _error_norm(x, xn, k1, k3, k4, k5, k6, k7, h, rtol, atol):
     return math.sqrt(s / n)
 
 
-@njit(cache=True)
+@kernel
 def integrate_segment(M, D, method, x, t, t_end, h, rtol, atol, hmax, hmin, t_sample, dt_sample,
                       buf, reserve, ev_active, g0, g1, W, stats, max_steps, tol_event):
     """Advance x (in place) from t towards t_end.

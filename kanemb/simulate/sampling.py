@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from kanemb.kernels.jit import kernel
 
 from kanemb.kernels.rotation import matrix_to_quat
 
 BODY_COLS = 17
 
 
-@njit(cache=True)
+@kernel
 def _put_out(out, row, c):
     for i in range(out.shape[0]):
         for j in range(out.shape[1]):
@@ -24,7 +24,7 @@ def _put_out(out, row, c):
     return c
 
 
-@njit(cache=True)
+@kernel
 def write_row(M, D, t, x, row):
     """One recorded sample at (t, x); D must hold the evaluation at (t, x)."""
     row[0] = t
@@ -58,30 +58,31 @@ def write_row(M, D, t, x, row):
     c = _put_out(D.out9, row, c)
 
 
-@njit(cache=True)
-def _family_out(D, fam):
+@kernel
+def _family_value(D, fam, row, col):
+    """Channel (row, col) of force family fam's work array (families 8-10: the canopy blocks)."""
     if fam == 0:
-        return D.out0
+        return D.out0[row, col]
     if fam == 1:
-        return D.out1
+        return D.out1[row, col]
     if fam == 2:
-        return D.out2
+        return D.out2[row, col]
     if fam == 3:
-        return D.out3
+        return D.out3[row, col]
     if fam == 4:
-        return D.out4
+        return D.out4[row, col]
     if fam == 5:
-        return D.out5
+        return D.out5[row, col]
     if fam == 6:
-        return D.out6
+        return D.out6[row, col]
     if fam == 8:
-        return D.out7
+        return D.out7[row, col]
     if fam == 9:
-        return D.out8
-    return D.out9
+        return D.out8[row, col]
+    return D.out9[row, col]
 
 
-@njit(cache=True)
+@kernel
 def signal_value(M, D, kind, a, b, c, t, x):
     """Value of an event signal (kinds from kanemb.compile.SIGNAL_KINDS); D holds the evaluation at (t, x)."""
     if kind == 0:
@@ -96,4 +97,4 @@ def signal_value(M, D, kind, a, b, c, t, x):
         return x[a]
     if kind == 6:
         return D.w[a, b]
-    return _family_out(D, a)[b, c]
+    return _family_value(D, a, b, c)
