@@ -139,9 +139,12 @@ class Model:
         return self.kinematics(x).w[self._link(body)].copy()
 
     def mass_matrix(self, x, t: float = 0.0) -> np.ndarray:
+        """The symmetric nu x nu generalized mass matrix at (t [s], x), apparent mass included
+        (units per speed pair: kg, kg m or kg m^2)."""
         D = self.make_data()
         evaluate(float(t), np.ascontiguousarray(x, dtype=float), self.arrays, D)
-        return D.Mm.copy()
+        low = np.tril(D.Mm)  # the kernels form the lower triangle only
+        return low + np.tril(low, -1).T
 
     def energy(self, x, t: float = 0.0) -> dict:
         """Kinetic and gravitational potential energy [J] (potential relative to z = 0)."""

@@ -6,7 +6,9 @@
 
 with Z_k = [V_k; Omega_k], A_k the added (apparent) mass about the CM from force models, Q generalized
 forces applied directly to joint speeds (joint springs). The matrix is symmetric positive definite, so
-it is factored by Cholesky. Loops run over each link's support (the speeds of its ancestors' joints).
+it is factored by Cholesky. Loops run over each link's support (the speeds of its ancestors' joints),
+and per link the three mass terms are one product Z_k^T G_k Z_k, with G_k = blockdiag(m_k 1, I_k) + A_k
+the link's 6x6 spatial inertia including its apparent mass.
 """
 from __future__ import annotations
 
@@ -19,14 +21,14 @@ from kanemb.kernels.rotation import mul33
 
 @kernel(inline="always")
 def assemble(M, D):
-    """Fill D.Mm (nu x nu) and D.rhs (nu) from the kinematics and loads already in D.
+    """Fill the lower triangle of D.Mm (nu x nu) and D.rhs (nu) from the kinematics and loads in D.
 
-    Scalar locals for the 3x3 algebra; every link works on its support columns only. The added-mass
-    block is formed on the lower triangle (a >= b, the half the Cholesky factorisation reads) and
-    mirrored, so Mm is exactly symmetric.
+    Scalar locals for the 3x3 algebra; every link works on its support columns only. Only the lower
+    triangle (a >= b) is formed: it is the half the Cholesky factorisation reads, and the upper half
+    of D.Mm is left stale (`Model.mass_matrix` returns the full symmetric matrix).
     """
     nu = M.nu
-    # array fields bound once: an attribute read inside the loops costs a refcount pair each time
+    # array fields bound once, outside the loops
     link_has_added = M.link_has_added
     link_parent = M.link_parent
     sup_idx = M.sup_idx
@@ -49,9 +51,10 @@ def assemble(M, D):
     rhs = D.rhs
     for a in range(nu):
         rhs[a] = D_Q[a]
-        for b in range(nu):
+        for b in range(a + 1):
             Mm[a, b] = 0.0
-    IO = D.IO
+    Zs = D.Zs
+    GZ = D.GZ
     Om = D.Om
     Vp = D.Vp
     nl = link_parent.shape[0]
@@ -98,94 +101,55 @@ def assemble(M, D):
         Te1 -= w2 * Iw0 - w0 * Iw2
         Te2 -= w0 * Iw1 - w1 * Iw0
         s0 = sup_ptr[k]
-        s1 = sup_ptr[k + 1]
-        for jj in range(s0, s1):
-            c = sup_idx[jj]
-            o0, o1, o2 = Om[k, 0, c], Om[k, 1, c], Om[k, 2, c]
-            IO[0, c] = I00 * o0 + I01 * o1 + I02 * o2
-            IO[1, c] = I10 * o0 + I11 * o1 + I12 * o2
-            IO[2, c] = I20 * o0 + I21 * o1 + I22 * o2
-            r = rhs[c] + (o0 * Te0 + o1 * Te1 + o2 * Te2)
-            rhs[c] = r + (Vp[k, 0, c] * Fe0 + Vp[k, 1, c] * Fe1 + Vp[k, 2, c] * Fe2)
-        for ia in range(s0, s1):
-            a = sup_idx[ia]
-            oa0, oa1, oa2 = Om[k, 0, a], Om[k, 1, a], Om[k, 2, a]
-            va0, va1, va2 = Vp[k, 0, a], Vp[k, 1, a], Vp[k, 2, a]
-            for ib in range(ia, s1):
-                b = sup_idx[ib]
-                val = (
-                    oa0 * IO[0, b] + oa1 * IO[1, b] + oa2 * IO[2, b]
-                    + m * (va0 * Vp[k, 0, b] + va1 * Vp[k, 1, b] + va2 * Vp[k, 2, b])
-                )
-                Mm[a, b] += val
-                if b != a:
-                    Mm[b, a] += val
+        ns = sup_ptr[k + 1] - s0
+        # Z = [V; Omega] on the support columns, packed row by row (contiguous 6-vectors), and
+        # G Z with G = blockdiag(m 1, I_N) + A_k, the link's spatial inertia with its apparent mass
+        for j in range(ns):
+            c = sup_idx[s0 + j]
+            z0, z1, z2 = Vp[k, 0, c], Vp[k, 1, c], Vp[k, 2, c]
+            z3, z4, z5 = Om[k, 0, c], Om[k, 1, c], Om[k, 2, c]
+            Zs[j, 0], Zs[j, 1], Zs[j, 2], Zs[j, 3], Zs[j, 4], Zs[j, 5] = z0, z1, z2, z3, z4, z5
+            GZ[j, 0] = m * z0
+            GZ[j, 1] = m * z1
+            GZ[j, 2] = m * z2
+            GZ[j, 3] = I00 * z3 + I01 * z4 + I02 * z5
+            GZ[j, 4] = I10 * z3 + I11 * z4 + I12 * z5
+            GZ[j, 5] = I20 * z3 + I21 * z4 + I22 * z5
+            rhs[c] += (z0 * Fe0 + z1 * Fe1 + z2 * Fe2) + (z3 * Te0 + z4 * Te1 + z5 * Te2)
         if link_has_added[k]:
-            _add_added_mass(M, D, k, s0, s1)
-    # locked speeds: udot = 0, keeping the matrix SPD (42 removes these rows and columns)
+            _add_apparent_mass(D.A[k], D_ar[k], D_alr[k], Zs, GZ, ns, sup_idx, s0, rhs)
+        for ja in range(ns):
+            a = sup_idx[s0 + ja]
+            za0, za1, za2, za3, za4, za5 = Zs[ja, 0], Zs[ja, 1], Zs[ja, 2], Zs[ja, 3], Zs[ja, 4], Zs[ja, 5]
+            for jb in range(ja + 1):  # lower triangle: support columns are sorted, so b <= a
+                Mm[a, sup_idx[s0 + jb]] += ((za0 * GZ[jb, 0] + za1 * GZ[jb, 1] + za2 * GZ[jb, 2])
+                                            + (za3 * GZ[jb, 3] + za4 * GZ[jb, 4] + za5 * GZ[jb, 5]))
+    # locked speeds: udot = 0, keeping the matrix SPD (the lower triangle of row and column a)
     for a in range(nu):
         if D_locked[a]:
-            for b in range(nu):
+            for b in range(a):
                 Mm[a, b] = 0.0
+            for b in range(a + 1, nu):
                 Mm[b, a] = 0.0
             Mm[a, a] = 1.0
             rhs[a] = 0.0
 
 
 @kernel(inline="always")
-def _add_added_mass(M, D, k, s0, s1):
-    sup_idx = M.sup_idx
-    D_alr = D.alr
-    D_ar = D.ar
-    A = D.A[k]
-    ZA = D.ZA
-    Om = D.Om
-    Vp = D.Vp
-    acc0, acc1, acc2 = D_ar[k, 0], D_ar[k, 1], D_ar[k, 2]
-    acc3, acc4, acc5 = D_alr[k, 0], D_alr[k, 1], D_alr[k, 2]
-    for jj in range(s0, s1):
-        c = sup_idx[jj]
-        z0, z1, z2 = Vp[k, 0, c], Vp[k, 1, c], Vp[k, 2, c]
-        z3, z4, z5 = Om[k, 0, c], Om[k, 1, c], Om[k, 2, c]
+def _add_apparent_mass(A, ar, alr, Zs, GZ, ns, sup_idx, s0, rhs):
+    """GZ += A Z on the packed support columns; rhs -= Z^T A [a_r; alpha_r] (A: 6x6, [v; w] order)."""
+    acc0, acc1, acc2, acc3, acc4, acc5 = ar[0], ar[1], ar[2], alr[0], alr[1], alr[2]
+    Aa0 = A[0, 0] * acc0 + A[0, 1] * acc1 + A[0, 2] * acc2 + A[0, 3] * acc3 + A[0, 4] * acc4 + A[0, 5] * acc5
+    Aa1 = A[1, 0] * acc0 + A[1, 1] * acc1 + A[1, 2] * acc2 + A[1, 3] * acc3 + A[1, 4] * acc4 + A[1, 5] * acc5
+    Aa2 = A[2, 0] * acc0 + A[2, 1] * acc1 + A[2, 2] * acc2 + A[2, 3] * acc3 + A[2, 4] * acc4 + A[2, 5] * acc5
+    Aa3 = A[3, 0] * acc0 + A[3, 1] * acc1 + A[3, 2] * acc2 + A[3, 3] * acc3 + A[3, 4] * acc4 + A[3, 5] * acc5
+    Aa4 = A[4, 0] * acc0 + A[4, 1] * acc1 + A[4, 2] * acc2 + A[4, 3] * acc3 + A[4, 4] * acc4 + A[4, 5] * acc5
+    Aa5 = A[5, 0] * acc0 + A[5, 1] * acc1 + A[5, 2] * acc2 + A[5, 3] * acc3 + A[5, 4] * acc4 + A[5, 5] * acc5
+    for j in range(ns):
+        z0, z1, z2, z3, z4, z5 = Zs[j, 0], Zs[j, 1], Zs[j, 2], Zs[j, 3], Zs[j, 4], Zs[j, 5]
         for i in range(6):
-            s = 0.0
-            s += A[i, 0] * z0 + A[i, 3] * z3
-            s += A[i, 1] * z1 + A[i, 4] * z4
-            s += A[i, 2] * z2 + A[i, 5] * z5
-            ZA[i, c] = s  # (A Z)[:, c]
-    # A [a_r; alpha_r] (the same for every column)
-    Aa0 = Aa1 = Aa2 = Aa3 = Aa4 = Aa5 = 0.0
-    for j in range(6):
-        aj = acc0 if j == 0 else acc1 if j == 1 else acc2 if j == 2 else acc3 if j == 3 else acc4 if j == 4 else acc5
-        Aa0 += A[0, j] * aj
-        Aa1 += A[1, j] * aj
-        Aa2 += A[2, j] * aj
-        Aa3 += A[3, j] * aj
-        Aa4 += A[4, j] * aj
-        Aa5 += A[5, j] * aj
-    Mm = D.Mm
-    for ia in range(s0, s1):
-        a = sup_idx[ia]
-        z0, z1, z2 = Vp[k, 0, a], Vp[k, 1, a], Vp[k, 2, a]
-        z3, z4, z5 = Om[k, 0, a], Om[k, 1, a], Om[k, 2, a]
-        for ib in range(s0, ia + 1):  # lower triangle (support columns are sorted: a >= b)
-            b = sup_idx[ib]
-            s = 0.0
-            s += z0 * ZA[0, b] + z3 * ZA[3, b]
-            s += z1 * ZA[1, b] + z4 * ZA[4, b]
-            s += z2 * ZA[2, b] + z5 * ZA[5, b]
-            Mm[a, b] += s
-            if b != a:
-                Mm[b, a] += s
-        # -Z^T A acc_r
-        s = 0.0
-        s += z0 * Aa0
-        s += z1 * Aa1
-        s += z2 * Aa2
-        s += z3 * Aa3
-        s += z4 * Aa4
-        s += z5 * Aa5
-        D.rhs[a] -= s
+            GZ[j, i] += (A[i, 0] * z0 + A[i, 1] * z1 + A[i, 2] * z2) + (A[i, 3] * z3 + A[i, 4] * z4 + A[i, 5] * z5)
+        rhs[sup_idx[s0 + j]] -= (z0 * Aa0 + z1 * Aa1 + z2 * Aa2) + (z3 * Aa3 + z4 * Aa4 + z5 * Aa5)
 
 
 @kernel(inline="always")

@@ -7,6 +7,11 @@ instructions were measured at about 80 % of a 12-DoF PRPS right-hand side (6.8 u
 7 us). A kernel that allocates by mistake fails to compile ("NRT required but not enabled") instead
 of slowing down silently.
 
+Numba's on-disk cache checks only the stamp of the file that defines a function, yet a cached entry
+point holds the compiled code of every kernel it calls or inlines from other files. An edited kernel
+(a `git pull`, an editable install) would then keep running stale code. So each cache directory
+carries a digest of all kernel sources, and its cached files are dropped when the digest changes.
+
 >>> import numpy as np
 >>> @kernel(cache=False)  # a doctest has no file for numba's on-disk cache
 ... def twice(a, out):
@@ -17,13 +22,73 @@ of slowing down silently.
 """
 from __future__ import annotations
 
+import functools
+import glob
+import hashlib
+import os
+
 from numba import njit
+
+_PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_STAMP = "kanemb-kernel-sources.sha256"
 
 
 def kernel(fn=None, *, inline: str = "never", cache: bool = True):
     """Compile fn as a hot-path kernel: `@kernel`, or `@kernel(inline="always")` (numba IR inlining,
     for small helpers and for the bodies the entry points share). cache: numba's on-disk cache."""
     def compile_(f):
-        return njit(inline=inline, cache=cache, _nrt=False)(f)
+        dispatcher = njit(inline=inline, cache=cache, _nrt=False)(f)
+        if cache:
+            drop_stale_cache(getattr(dispatcher._cache, "_cache_path", None))
+        return dispatcher
 
     return compile_ if fn is None else compile_(fn)
+
+
+@functools.lru_cache(maxsize=1)
+def kernel_sources_digest() -> str:
+    """SHA-256 over every kanemb source file that defines kernels (this one included)."""
+    h = hashlib.sha256()
+    for path in sorted(glob.glob(os.path.join(_PACKAGE, "**", "*.py"), recursive=True)):
+        with open(path, "rb") as f:
+            text = f.read()
+        if b"kanemb.kernels.jit import kernel" in text or path == os.path.abspath(__file__):
+            h.update(os.path.relpath(path, _PACKAGE).encode() + b"\0" + text + b"\0")
+    return h.hexdigest()
+
+
+def drop_stale_cache(cache_dir) -> bool:
+    """Remove numba's cached files in cache_dir unless its stamp matches the kernel sources' digest;
+    True when files were dropped. File-system errors are swallowed: a read-only cache directory is
+    one numba cannot write to either."""
+    if not cache_dir:
+        return False
+    stamp = os.path.join(cache_dir, _STAMP)
+    if not os.path.isdir(cache_dir):  # nothing cached yet: stamp the directory numba will fill
+        try:
+            os.makedirs(cache_dir, exist_ok=True)
+            with open(stamp, "w") as f:
+                f.write(kernel_sources_digest() + "\n")
+        except OSError:
+            pass
+        return False
+    digest = kernel_sources_digest()
+    try:
+        with open(stamp) as f:
+            if f.read().strip() == digest:
+                return False
+    except OSError:
+        pass
+    dropped = False
+    try:
+        for path in glob.glob(os.path.join(cache_dir, "*.nbi")) + glob.glob(os.path.join(cache_dir, "*.nbc")):
+            try:
+                os.remove(path)
+                dropped = True
+            except FileNotFoundError:  # another process cleaned it first
+                pass
+        with open(stamp, "w") as f:
+            f.write(digest + "\n")
+    except OSError:
+        pass
+    return dropped

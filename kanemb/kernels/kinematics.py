@@ -125,7 +125,7 @@ def forward_kinematics(M, D, x):
     make_data allocates them).
     """
     nq = M.nq
-    # array fields bound once: an attribute read inside the loops costs a refcount pair each time
+    # array fields bound once, outside the loops
     link_Rcf = M.link_Rcf
     link_Rpf = M.link_Rpf
     link_ax1 = M.link_ax1

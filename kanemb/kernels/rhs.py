@@ -20,7 +20,7 @@ from kanemb.kernels.kinematics import forward_kinematics, quaternion_rates
 
 DataArrays = namedtuple(
     "DataArrays",
-    "R r v w Om Vp ar alr F T A m Ib mdot Idot vexch Q Mm L rhs udot locked IO ZA tR tH t3 t6 g "
+    "R r v w Om Vp ar alr F T A m Ib mdot Idot vexch Q Mm L rhs udot locked Zs GZ tR tH t3 t6 g "
     "out0 out1 out2 out3 out4 out5 out6 out7 out8 out9 cstate factor",
 )
 
@@ -40,7 +40,7 @@ def make_data(M, locked=None, nchan=None) -> DataArrays:
         m=np.zeros(nl), Ib=np.zeros((nl, 3, 3)), mdot=np.zeros(nl), Idot=np.zeros((nl, 3, 3)), vexch=np.zeros((nl, 3)),
         Q=np.zeros(nu), Mm=np.zeros((nu, nu)), L=np.zeros((nu, nu)), rhs=np.zeros(nu), udot=np.zeros(nu),
         locked=(M.locked0.copy() if locked is None else np.asarray(locked, dtype=np.int64).copy()),
-        IO=np.zeros((3, nu)), ZA=np.zeros((6, nu)), tR=np.zeros((4, 3, 3)), tH=np.zeros((2, 3, 6)),
+        Zs=np.zeros((nu, 6)), GZ=np.zeros((nu, 6)), tR=np.zeros((4, 3, 3)), tH=np.zeros((2, 3, 6)),
         t3=np.zeros((12, 3)), t6=np.zeros(6), g=np.zeros(3),
         out0=outs[0], out1=outs[1], out2=outs[2], out3=outs[3], out4=outs[4], out5=outs[5], out6=outs[6],
         out7=np.zeros((nc, N_PARACHUTE)), out8=np.zeros((nc, N_INTERFERENCE)), out9=np.zeros((nc, N_CONTACT)),
@@ -128,8 +128,8 @@ def evaluate(t, x, M, D):
 def rhs(t, x, M, D, xdot):
     """xdot = f(t, x) into xdot; returns False when the mass matrix is not positive definite.
 
-    Passing the model and data tuples to a compiled function costs about a microsecond (numba
-    flattens every array into arguments), so rhs inlines the whole evaluation instead of calling it.
+    rhs inlines the whole evaluation instead of calling `evaluate`: a call passes the model and data
+    tuples flattened into a few hundred machine words, once per call.
     """
     ok = _evaluate_body(t, x, M, D)
     quaternion_rates(M, x, xdot, M.qgain)

@@ -63,3 +63,22 @@ def test_rhs_without_refcounting_matches_python_callable_path():
     I_hinge = 0.1 + 2.0 * 1.0 ** 2
     assert xd[1] == pytest.approx(-2.0 * 9.81 * 1.0 * np.sin(0.3) / I_hinge, rel=1e-12)
     assert np.allclose(m.xdot(0.0, m.x0, D), xd, rtol=0, atol=1e-15)
+
+
+def test_cached_kernels_from_other_sources_are_dropped(tmp_path):
+    """numba checks only the defining file's stamp; kanemb drops a cache directory compiled from other
+    kernel sources (a caller's cache holds the code of kernels it inlined from other files)."""
+    from kanemb.kernels.jit import _STAMP, drop_stale_cache, kernel_sources_digest
+
+    cache = tmp_path / "__pycache__"
+    assert drop_stale_cache(str(cache)) is False  # a new directory is stamped, nothing to drop
+    assert (cache / _STAMP).read_text().strip() == kernel_sources_digest()
+    (cache / "rhs.rhs-100.py311.nbi").write_bytes(b"index")
+    (cache / "rhs.rhs-100.py311.1.nbc").write_bytes(b"code")
+    assert drop_stale_cache(str(cache)) is False  # same sources: the cache is kept
+    assert sorted(p.name for p in cache.iterdir() if p.suffix in (".nbi", ".nbc")) == [
+        "rhs.rhs-100.py311.1.nbc", "rhs.rhs-100.py311.nbi"]
+    (cache / _STAMP).write_text("digest of an older checkout\n")
+    assert drop_stale_cache(str(cache)) is True
+    assert [p.name for p in cache.iterdir()] == [_STAMP]
+    assert (cache / _STAMP).read_text().strip() == kernel_sources_digest()
