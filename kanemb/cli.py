@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import textwrap
 
 EXAMPLES = {
     "run": "kanemb run models/prps/flat_circular_drop.yaml -o out.h5\n  kanemb run model.yaml -o out.h5 --set bodies.payload.mass=1200 --t-end 60",

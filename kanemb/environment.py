@@ -44,13 +44,14 @@ linearly in z and held constant outside its range; an optional 1-cosine ``gust``
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import Param, ParamTable
+from kanemb.kernels.jit import kernel
 
 # Layout of the packed array (header slots; tables follow the header).
 _VERSION = 0
@@ -121,6 +122,18 @@ def _isa_rows(z: np.ndarray, dT: float) -> np.ndarray:
     return np.column_stack([np.log(rho), T, a, mu])
 
 
+@functools.lru_cache(maxsize=8)
+def _isa_table(dT: float) -> np.ndarray:
+    """The (read-only) ISA rows on the uniform geopotential grid: a study builds thousands of models
+    with the same atmosphere, and the table costs a few milliseconds."""
+    n = int(round((TABLE_H1 - TABLE_H0) / TABLE_DH)) + 1
+    H = TABLE_H0 + TABLE_DH * np.arange(n)
+    z = _R_EARTH * H / (_R_EARTH - H)
+    rows = _isa_rows(np.clip(z, -5000.0, 81000.0), dT)
+    rows.setflags(write=False)
+    return rows
+
+
 def pack_environment(gravity=(0.0, 0.0, -9.80665), atmosphere: dict | None = None, wind: dict | None = None) -> np.ndarray:
     """Pack gravity [m/s^2], atmosphere and wind (see ATMOSPHERE_TABLE, WIND_TABLE) into one float64 array.
 
@@ -143,10 +156,8 @@ def pack_environment(gravity=(0.0, 0.0, -9.80665), atmosphere: dict | None = Non
     parts = [head]
     off = HEADER
     if atm["model"] == "isa":
-        n = int(round((TABLE_H1 - TABLE_H0) / TABLE_DH)) + 1
-        H = TABLE_H0 + TABLE_DH * np.arange(n)
-        z = _R_EARTH * H / (_R_EARTH - H)
-        rows = _isa_rows(np.clip(z, -5000.0, 81000.0), float(atm["offset_temperature"]))
+        rows = _isa_table(float(atm["offset_temperature"]))
+        n = rows.shape[0]
         head[_ATM] = 1.0
         head[_Z0], head[_DZ], head[_NTAB], head[_TABOFF] = TABLE_H0, TABLE_DH, n, off
         head[_DTEMP] = atm["offset_temperature"]

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kanemb.description.errors import ModelError, SimulationError
+from kanemb.description.errors import SimulationError
 
 
 def _qexp(rv):
@@ -176,7 +176,6 @@ def trim(model, t: float | None = None, x0=None, tol: float = 1e-10):
     for jn, j in model.joint_info.items():
         if j["type"] == "free" and j["parent"] == "world":
             vel_idx += [nq + j["uadr"] + i for i in range(3)]
-    u0 = np.zeros(nq + nu)
     keep = x.copy()
     keep[nq:] = 0.0
     keep[vel_idx] = x[vel_idx]
@@ -200,7 +199,6 @@ def trim(model, t: float | None = None, x0=None, tol: float = 1e-10):
             ud = model.udot(t, y, D)
         except SimulationError:
             return np.full(nu, 1e6)
-        scale = np.maximum(1.0, np.abs(ud).max())
         return ud
 
     z0 = np.concatenate([np.zeros(len(conf_idx)), keep[vel_idx]])

@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-import numpy as np
 
 from kanemb.forces import applied, canopy, drag, gravity, massflow, python_force, springs
 from kanemb.forces.applied import DampingTorque, PointForce, PointTorque

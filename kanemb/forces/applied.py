@@ -8,12 +8,12 @@ value (linear interpolation, held constant outside the table).
 from __future__ import annotations
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
-from kanemb.forces.base import Channel, Force, empty_pack
+from kanemb.forces.base import Channel, Force
 from kanemb.forces.springs import add_point_force, point_state
+from kanemb.kernels.jit import kernel
 
 _COMMON = [
     Param("body", "str", REQUIRED, "", "Body the load acts on."),

@@ -48,9 +48,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.params import Param, ParamTable
+from kanemb.kernels.jit import kernel
 
 # --------------------------------------------------------------------------------------------------
 # cstate column indices (the contract with the single-canopy family)

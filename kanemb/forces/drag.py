@@ -4,12 +4,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.params import REQUIRED, Param, ParamTable
 from kanemb.environment import env_density, env_wind
 from kanemb.forces.base import Channel, Force, empty_pack
 from kanemb.forces.springs import add_point_force, point_state
+from kanemb.kernels.jit import kernel
 
 TABLE = ParamTable(
     "drag",

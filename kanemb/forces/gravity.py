@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.params import Param, ParamTable
 from kanemb.forces.base import Channel, Force
+from kanemb.kernels.jit import kernel
 
 TABLE = ParamTable(
     "gravity",

@@ -13,12 +13,12 @@ With exchange 'body' at the CM and no external torque, the body's angular moment
 from __future__ import annotations
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
 from kanemb.environment import env_wind
 from kanemb.forces.base import Channel, Force
+from kanemb.kernels.jit import kernel
 
 TABLE = ParamTable(
     "mass_flow",

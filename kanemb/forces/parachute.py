@@ -50,11 +50,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
 from kanemb.environment import env_density, env_sound_speed, env_viscosity, wind_components, wind_rate_components
+from kanemb.kernels.jit import kernel
 from kanemb.parachute.library import (
     AM_AXIAL,
     AM_NORMAL,

@@ -14,11 +14,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.description.errors import ModelError
 from kanemb.description.params import REQUIRED, Param, ParamTable
 from kanemb.forces.base import Channel, Force, empty_pack
+from kanemb.kernels.jit import kernel
 
 SPRING_TABLE = ParamTable(
     "spring_damper",

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 from kanemb.kernels.jit import kernel
-
 from kanemb.kernels.rotation import mul33
 
 

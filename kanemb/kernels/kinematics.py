@@ -18,10 +18,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from kanemb.kernels.jit import kernel
-
-from kanemb.kernels.rotation import mul33, axis_angle_matrix, cross, matmul3, matmul3T, matvec, quat_to_matrix
+from kanemb.kernels.rotation import axis_angle_matrix, mul33, quat_to_matrix
 
 FREE, BALL, UNIVERSAL, REVOLUTE, PRISMATIC, FIXED = 0, 1, 2, 3, 4, 5
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from kanemb.kernels.jit import kernel
 
 from kanemb.environment import env_gravity
 from kanemb.forces import applied, cluster, drag, gravity, massflow, parachute, springs
 from kanemb.forces.canopy import N_CONTACT, N_INTERFERENCE, N_PARACHUTE
 from kanemb.kernels.dynamics import assemble, cholesky_solve
+from kanemb.kernels.jit import kernel
 from kanemb.kernels.kinematics import forward_kinematics, quaternion_rates
 
 DataArrays = namedtuple(

@@ -24,7 +24,7 @@ import re
 import socket
 import time as _time
 from datetime import datetime, timezone
-from typing import Any, Iterable, Mapping
+from typing import Any, Mapping
 
 import h5py
 import numpy as np

@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from kanemb.kernels.jit import kernel
-
 from kanemb.kernels.kinematics import normalize_quaternions
 from kanemb.kernels.rhs import evaluate, rhs
 from kanemb.simulate.sampling import signal_value, write_row
@@ -131,7 +129,6 @@ def integrate_segment(M, D, method, x, t, t_end, h, rtol, atol, hmax, hmin, t_sa
     ne = g0.shape[0]
     if ne > 0:
         event_values(M, D, t, x, g0)
-    steps = 0
     while True:
         if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
             # samples exactly at the end time
@@ -231,7 +228,6 @@ def integrate_segment(M, D, method, x, t, t_end, h, rtol, atol, hmax, hmin, t_sa
                 rc[2, i] = hh * k1[i] - rc[1, i]
                 rc[3, i] = rc[1, i] - hh * k7[i] - rc[2, i]
                 rc[4, i] = 0.0
-            accepted = True
             h_new = h
         else:
             stats[2] += 6
@@ -244,7 +240,6 @@ def integrate_segment(M, D, method, x, t, t_end, h, rtol, atol, hmax, hmin, t_sa
             else:
                 err = _error_norm(x, xn, k1, k3, k4, k5, k6, k7, hh, rtol, atol)
             if err <= 1.0:
-                accepted = True
                 fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
                 h_new = min(hmax, hh * fac)
                 for i in range(n):
@@ -254,7 +249,6 @@ def integrate_segment(M, D, method, x, t, t_end, h, rtol, atol, hmax, hmin, t_sa
                     rc[3, i] = rc[1, i] - hh * k7[i] - rc[2, i]
                     rc[4, i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
             else:
-                accepted = False
                 stats[1] += 1
                 h = hh * max(0.1, 0.9 * err ** -0.2) if err < 1e9 else hh * 0.1
                 if h < hmin:

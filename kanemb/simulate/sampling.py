@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 from kanemb.kernels.jit import kernel
-
 from kanemb.kernels.rotation import matrix_to_quat
 
 BODY_COLS = 17
