@@ -340,17 +340,17 @@ def table_interp(tab, off, n, x):
     return tab[off + n + lo] + f * (tab[off + n + hi] - tab[off + n + lo])
 
 
-@kernel(inline="always")
+@kernel
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@kernel(inline="always")
+@kernel
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@kernel(inline="always")
+@kernel
 def _rot(R, x, y, z):
     """R (3,3) times the body vector (x, y, z), as a tuple."""
     return (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z,
@@ -358,7 +358,7 @@ def _rot(R, x, y, z):
             R[2, 0] * x + R[2, 1] * y + R[2, 2] * z)
 
 
-@kernel(inline="always")
+@kernel
 def _axi(mn, ma, e, x):
     """Axisymmetric tensor applied to x: (mn 1 + (ma - mn) e e^T) x (e unit)."""
     s = (ma - mn) * _dot(e, x)
@@ -443,7 +443,7 @@ def wake_deficit(x_over_d, theta, amp, expo, dmax, half_angle):
     return d0 * math.exp(-(theta / half_angle) ** 2)
 
 
-@kernel(inline="always")
+@kernel
 def _kinematics(t, P, I, tab, env, Rb, rb, vb, wb, i, crow):
     """Fill one cstate row and return what apply() needs:
     (cds, dcds, vrel_eff (3-tuple), speed_eff, wake_factor, rho, e, aero offset a_N, b)."""
@@ -502,7 +502,7 @@ def _kinematics(t, P, I, tab, env, Rb, rb, vb, wb, i, crow):
     return cds, dcds, vr, speed, wf, rho, e, aN, b
 
 
-@kernel(inline="always")
+@kernel
 def _axi_el(mn, ma, e, r, c):
     """Element (r, c) of mn 1 + (ma - mn) e e^T."""
     v = (ma - mn) * e[r] * e[c]
@@ -511,7 +511,7 @@ def _axi_el(mn, ma, e, r, c):
     return v
 
 
-@kernel(inline="always")
+@kernel
 def _skew(p, r, c):
     """Element (r, c) of [p x] (the matrix with [p x] y = p x y)."""
     if r == 0:
@@ -521,7 +521,7 @@ def _skew(p, r, c):
     return -p[1] if c == 0 else (p[0] if c == 1 else 0.0)
 
 
-@kernel(inline="always")
+@kernel
 def added_mass_coefficients(P, i, rho, s, sdot):
     """Apparent masses and inertias of canopy i and their rates, for density rho [kg/m^3], inflated
     fraction s = CdS/cds_full [-] and its rate sdot [1/s]:
@@ -688,7 +688,7 @@ def apply(t, P, I, tab, env, Rb, rb, vb, wb, cstate, factor, F, T, Aadd, out):
         o[_CH_MI] = _included_mass(P, i, rho, s, 0.0)[0]
 
 
-@kernel(inline="always")
+@kernel
 def _included_mass(P, i, rho, s, sdot):
     """Included air of canopy i: (mass [kg], its rate [kg/s], axial and transverse inertia about its
     centroid [kg m^2] and their rates). Volume of a half-ellipsoid (2/3) pi R^2 h, R = Dp/2 and h both

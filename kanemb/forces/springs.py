@@ -134,7 +134,7 @@ def pack_joint_springs(forces, ctx):
     return {"js_P": P, "js_I": I}
 
 
-@kernel(inline="always")
+@kernel
 def spring_law(k, c, x, xdot, preload, tension_only):
     """Spring force for extension x [m or rad] and rate xdot: positive in tension."""
     ts = preload + k * x

@@ -134,7 +134,7 @@ def assemble(M, D):
             rhs[a] = 0.0
 
 
-@kernel(inline="always")
+@kernel
 def _add_apparent_mass(A, ar, alr, Zs, GZ, ns, sup_idx, s0, rhs):
     """GZ += A Z on the packed support columns; rhs -= Z^T A [a_r; alpha_r] (A: 6x6, [v; w] order)."""
     acc0, acc1, acc2, acc3, acc4, acc5 = ar[0], ar[1], ar[2], alr[0], alr[1], alr[2]
@@ -151,7 +151,7 @@ def _add_apparent_mass(A, ar, alr, Zs, GZ, ns, sup_idx, s0, rhs):
         rhs[sup_idx[s0 + j]] -= (z0 * Aa0 + z1 * Aa1 + z2 * Aa2) + (z3 * Aa3 + z4 * Aa4 + z5 * Aa5)
 
 
-@kernel(inline="always")
+@kernel
 def cholesky_solve(Mm, rhs, L, out):
     """Solve Mm out = rhs for SPD Mm by Cholesky into L (no allocation). Returns False if not SPD."""
     n = rhs.shape[0]

@@ -91,7 +91,7 @@ def joint_relative(jt, q, u, qa, ua, ax1, ax2, Rj, d, Hw, Hv, cw, cv, tmpR):
                 Rj[i, j] = 1.0 if i == j else 0.0
 
 
-@kernel(inline="always")
+@kernel
 def _quat_matrix(q, a):
     """Rotation matrix (row-major 9-tuple) of quaternion q[a:a+4] (same arithmetic as quat_to_matrix)."""
     w, x, y, z = q[a], q[a + 1], q[a + 2], q[a + 3]
@@ -102,7 +102,7 @@ def _quat_matrix(q, a):
             s * (x * z - w * y), s * (y * z + w * x), 1.0 - s * (x * x + y * y))
 
 
-@kernel(inline="always")
+@kernel
 def _axis_matrix(ax, angle):
     """Rodrigues matrix (row-major 9-tuple) about unit axis ax (same arithmetic as axis_angle_matrix)."""
     c = math.cos(angle)
@@ -422,7 +422,7 @@ def quaternion_rates(M, x, xdot, gain):
             xdot[qa] = x[ua]
 
 
-@kernel(inline="always")
+@kernel
 def _quat_dot(x, qa, wa, xdot, gain):
     # qdot = 1/2 q (x) (0, w_C) + gain (1 - |q|^2) q : the second term pulls |q| back to 1
     w, a, b, c = x[qa], x[qa + 1], x[qa + 2], x[qa + 3]

@@ -21,7 +21,7 @@ from kanemb.kernels.kinematics import forward_kinematics, quaternion_rates
 DataArrays = namedtuple(
     "DataArrays",
     "R r v w Om Vp ar alr F T A m Ib mdot Idot vexch Q Mm L rhs udot locked Zs GZ tR tH t3 t6 g "
-    "out0 out1 out2 out3 out4 out5 out6 out7 out8 out9 cstate factor",
+    "out0 out1 out2 out3 out4 out5 out6 out7 out8 out9 cstate factor xd",
 )
 
 
@@ -44,7 +44,7 @@ def make_data(M, locked=None, nchan=None) -> DataArrays:
         t3=np.zeros((12, 3)), t6=np.zeros(6), g=np.zeros(3),
         out0=outs[0], out1=outs[1], out2=outs[2], out3=outs[3], out4=outs[4], out5=outs[5], out6=outs[6],
         out7=np.zeros((nc, N_PARACHUTE)), out8=np.zeros((nc, N_INTERFERENCE)), out9=np.zeros((nc, N_CONTACT)),
-        cstate=np.zeros((nc, 16)), factor=np.ones(nc),
+        cstate=np.zeros((nc, 16)), factor=np.ones(nc), xd=np.zeros(int(M.nq) + nu),
     )
 
 
@@ -119,17 +119,11 @@ def solve_loaded(M, D):
 
 
 @kernel
-def evaluate(t, x, M, D):
-    """Evaluate everything at (t, x); D.udot holds the generalized accelerations. False if singular."""
-    return _evaluate_body(t, x, M, D)
-
-
-@kernel
 def rhs(t, x, M, D, xdot):
     """xdot = f(t, x) into xdot; returns False when the mass matrix is not positive definite.
 
-    rhs inlines the whole evaluation instead of calling `evaluate`: a call passes the model and data
-    tuples flattened into a few hundred machine words, once per call.
+    The whole evaluation is inlined here, once (numba IR inlining of `_evaluate_body`): a call would
+    pass the model and data tuples flattened into a few hundred machine words.
     """
     ok = _evaluate_body(t, x, M, D)
     quaternion_rates(M, x, xdot, M.qgain)
@@ -137,3 +131,14 @@ def rhs(t, x, M, D, xdot):
     for a in range(D.udot.shape[0]):
         xdot[nq + a] = D.udot[a]
     return ok
+
+
+@kernel
+def evaluate(t, x, M, D):
+    """Evaluate everything at (t, x); D.udot holds the generalized accelerations (and D.xd the state
+    derivative). False if singular.
+
+    It calls `rhs` rather than inlining the evaluation a second time: a compiled copy of the whole
+    right-hand side costs about 20 s of numba compile time, and evaluate runs only at output samples.
+    """
+    return rhs(t, x, M, D, D.xd)

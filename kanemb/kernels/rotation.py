@@ -16,7 +16,7 @@ import numpy as np
 from kanemb.kernels.jit import kernel
 
 
-@kernel(inline="always")
+@kernel
 def quat_to_matrix(q, R):
     """Write the rotation matrix of unit quaternion q (w, x, y, z) into R (3x3); q is normalised here."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -69,7 +69,7 @@ def matrix_to_quat(R, q):
         q[i] /= n
 
 
-@kernel(inline="always")
+@kernel
 def axis_angle_matrix(a, angle, R):
     """Rodrigues rotation by `angle` [rad] about unit axis a, written into R."""
     c = math.cos(angle)
@@ -87,7 +87,7 @@ def axis_angle_matrix(a, angle, R):
     R[2, 2] = c + z * z * t
 
 
-@kernel(inline="always")
+@kernel
 def cross(a, b, out):
     """out = a x b (out must not alias a or b)."""
     out[0] = a[1] * b[2] - a[2] * b[1]
@@ -95,7 +95,7 @@ def cross(a, b, out):
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@kernel(inline="always")
+@kernel
 def cross_add(a, b, out, scale):
     """out += scale * (a x b)."""
     out[0] += scale * (a[1] * b[2] - a[2] * b[1])
@@ -103,21 +103,21 @@ def cross_add(a, b, out, scale):
     out[2] += scale * (a[0] * b[1] - a[1] * b[0])
 
 
-@kernel(inline="always")
+@kernel
 def matvec(R, v, out):
     """out = R v for 3x3 R."""
     for i in range(3):
         out[i] = R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
 
 
-@kernel(inline="always")
+@kernel
 def matTvec(R, v, out):
     """out = R^T v for 3x3 R."""
     for i in range(3):
         out[i] = R[0, i] * v[0] + R[1, i] * v[1] + R[2, i] * v[2]
 
 
-@kernel(inline="always")
+@kernel
 def matmul3(A, B, out):
     """out = A B for 3x3 matrices (out must not alias)."""
     for i in range(3):
@@ -125,7 +125,7 @@ def matmul3(A, B, out):
             out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@kernel(inline="always")
+@kernel
 def matmul3T(A, B, out):
     """out = A B^T for 3x3 matrices."""
     for i in range(3):
@@ -179,7 +179,7 @@ def rotation_matrix(q) -> np.ndarray:
     return R
 
 
-@kernel(inline="always")
+@kernel
 def mul33(a00, a01, a02, a10, a11, a12, a20, a21, a22, b00, b01, b02, b10, b11, b12, b20, b21, b22):
     """Product A B of two row-major 3x3 matrices given as scalars (a 9-tuple, no array traffic)."""
     return (a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21, a00 * b02 + a01 * b12 + a02 * b22,

@@ -21,7 +21,8 @@ Each finished run is written and the file flushed immediately. A JSON-lines jour
 (``<file>.journal``) gets the same record first and is fsync'ed, so that a sweep killed at any moment
 (even in the middle of an HDF5 write) loses nothing that had finished: on reopening, runs in the
 journal but not in the file are written in again, and a file that cannot be opened any more is set
-aside (``.corrupt``) and rebuilt from the journal. The journal is removed once every run is finished.
+aside (``.corrupt``) and rebuilt from the journal; so is a file that opens but whose tables cannot all be
+read back (a kill can break the string heap without touching the superblock). The journal is removed once every run is finished.
 """
 from __future__ import annotations
 
@@ -73,23 +74,7 @@ class StudyStore:
         journal = self._read_journal()
         self.f = None
         if os.path.exists(self.path):
-            try:
-                self.f = h5py.File(self.path, "a")
-            except OSError:
-                bad = f"{self.path}.corrupt-{int(time.time())}"
-                os.replace(self.path, bad)
-                self.set_aside = bad
-            else:
-                fp = self.f.attrs.get("fingerprint", "")
-                if self.f.attrs.get("format", "") != FORMAT:
-                    self.f.close()
-                    raise StudyError(f"{self.path} exists and is not a kanemb study file; choose another -o")
-                if fp != study.fingerprint():
-                    self.f.close()
-                    raise StudyError(
-                        f"{self.path} holds results of a different study (fingerprint {fp}, this study "
-                        f"{study.fingerprint()}): the parameters, outputs, seed, runs or model changed. "
-                        "Use another -o, or --restart to discard the old results")
+            self.f = self._open_existing()
         if self.f is None:
             self._create()
         for rec in journal:
@@ -99,6 +84,47 @@ class StudyStore:
                 self.recovered += 1
         self.f.flush()
         self._jfh = open(self.journal_path, "a")
+
+    def _open_existing(self):
+        """The existing file, opened for appending; None (and the file set aside) when it cannot be
+        read back whole. A kill in the middle of an HDF5 write can leave a file that opens but whose
+        string heap is broken, so every table is read once here, not only the superblock."""
+        study = self.study
+        try:
+            f = h5py.File(self.path, "a")
+        except OSError:
+            return self._set_aside(None)
+        try:
+            fmt, fp = f.attrs.get("format", ""), f.attrs.get("fingerprint", "")
+            if fmt == FORMAT and fp == study.fingerprint():
+                for group in ("runs", "inputs", "outputs"):
+                    for ds in f[group].values():
+                        ds[...]
+                list(f["trajectories"].keys())
+        except (OSError, KeyError, RuntimeError, ValueError):
+            return self._set_aside(f)
+        if fmt != FORMAT:
+            f.close()
+            raise StudyError(f"{self.path} exists and is not a kanemb study file; choose another -o")
+        if fp != study.fingerprint():
+            f.close()
+            raise StudyError(
+                f"{self.path} holds results of a different study (fingerprint {fp}, this study "
+                f"{study.fingerprint()}): the parameters, outputs, seed, runs or model changed. "
+                "Use another -o, or --restart to discard the old results")
+        return f
+
+    def _set_aside(self, f):
+        """Move an unreadable results file to <file>.corrupt-<time>; the journal rebuilds it."""
+        if f is not None:
+            try:
+                f.close()
+            except (OSError, RuntimeError):
+                pass
+        bad = f"{self.path}.corrupt-{int(time.time())}"
+        os.replace(self.path, bad)
+        self.set_aside = bad
+        return None
 
     # -- creation ----------------------------------------------------------------------------------
     def _create(self):

@@ -141,6 +141,34 @@ def test_dask_and_worker_count_give_identical_results(reference, tmp_path):
 
 
 # -------------------------------------------------------------------------------------- resume
+def test_broken_string_heap_is_rebuilt_from_the_journal(reference, tmp_path):
+    """A kill in mid-write can leave a file that opens but whose string heap is broken (seen in CI as
+    "bad heap index" on /runs/status): the store reads every table on opening and rebuilds the file."""
+    sp = tmp_path / "study.yaml"
+    sp.write_text(yaml.safe_dump(study_dict()))
+    out = tmp_path / "study.h5"
+    s = run_study(Study.load(sp), out, workers=1, max_runs=5)
+    assert s["computed"] == 5
+    data = bytearray(out.read_bytes())
+    heaps = [i for i in range(len(data)) if data.startswith(b"GCOL", i)]
+    assert heaps, "no global heap collection found: the test no longer reaches the string heap"
+    for c in heaps:  # every object of every collection gets a heap index that does not exist
+        end = c + int.from_bytes(data[c + 8:c + 16], "little")
+        p = c + 16
+        while p + 16 <= end and int.from_bytes(data[p:p + 2], "little") != 0:  # index 0: free space
+            size = int.from_bytes(data[p + 8:p + 16], "little")
+            data[p:p + 2] = b"\xfe\xff"
+            p += 16 + (size + 7) // 8 * 8
+    out.write_bytes(bytes(data))
+    with pytest.raises(OSError):
+        with h5py.File(out, "r") as f:
+            f["runs/status"][...]
+    s = run_study(Study.load(sp), out, workers=2)
+    assert s["recovered"] == 5 and s["computed"] == 15
+    assert list(tmp_path.glob("study.h5.corrupt-*")), "the broken file is kept aside"
+    assert_same_table(reference, out)
+
+
 def test_killed_sweep_resumes_without_recomputing(reference, tmp_path):
     sp = tmp_path / "study.yaml"
     sp.write_text(yaml.safe_dump(study_dict()))
