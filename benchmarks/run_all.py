@@ -81,8 +81,16 @@ def descent(reps):
         r = m.simulate(t_end=150.0)
         b = min(b, time.perf_counter() - t0)
         stats = dict(r.solver_stats)
-    return {"t_end_s": 150.0, "wall_s": b, "steps": stats["steps"], "evaluations": stats["evaluations"],
-            "us_per_evaluation_all_in": b / stats["evaluations"] * 1e6, "status": r.status}
+    # the same descent written to an HDF5 file while it runs, as `kanemb run` does
+    bh = float("inf")
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(reps):
+            t0 = time.perf_counter()
+            m.simulate(t_end=150.0, output=os.path.join(tmp, f"descent{i}.h5"))
+            bh = min(bh, time.perf_counter() - t0)
+    return {"t_end_s": 150.0, "wall_s": b, "wall_with_hdf5_s": bh, "steps": stats["steps"],
+            "evaluations": stats["evaluations"], "us_per_evaluation_all_in": b / stats["evaluations"] * 1e6,
+            "status": r.status}
 
 
 def cold_start(model_file, t_end=1.0):
@@ -216,6 +224,13 @@ def main(argv=None):
         res["peers"] = peers(reps)
     res["machine"]["loadavg_end"] = os.getloadavg()
     res["total_wall_s"] = time.perf_counter() - t_all
+    if a.only and os.path.exists(a.output):
+        # a partial run updates its sections and keeps the others (each section records its own figures)
+        with open(a.output) as fh:
+            merged = json.load(fh)
+        merged.update({k: v for k, v in res.items() if k not in ("machine", "total_wall_s")})
+        merged.setdefault("partial_runs", []).append({"sections": sorted(only), "machine": res["machine"]})
+        res = merged
     with open(a.output, "w") as fh:
         json.dump(res, fh, indent=2, default=float)
     print_table(res)
@@ -240,6 +255,8 @@ def print_table(res):
         d = res["descent"]
         add(f"PRPS descent 150 s dopri5 rtol 1e-6 ({d['evaluations']} evals)", d["wall_s"], "s", TARGETS["descent_s"])
         add("  of which per evaluation, all-in", d["us_per_evaluation_all_in"], "us")
+        if "wall_with_hdf5_s" in d:
+            add("  the same, writing the HDF5 file while running", d["wall_with_hdf5_s"], "s", TARGETS["descent_s"])
     if "cold_start" in res:
         c = res["cold_start"]
         if "error" in c:
