@@ -368,3 +368,20 @@ def test_oracle_chain_inertial_speeds_formulation():
         q, u = _chain_random_oracle_state(rng)
         ua, ub = a.udot(q, u, p), b.udot(q, u, p)
         assert np.abs(ua - ub).max() <= 1e-12 * max(1.0, np.abs(ua).max())
+
+
+def test_double_pendulum_mass_matrix_vs_sympy(oracles):
+    """The assembled mass matrix itself (kanemb forms its lower triangle as one Z^T G Z per link;
+    Model.mass_matrix mirrors it) against KanesMethod's mass matrix, entry by entry."""
+    model = build_double_pendulum()
+    oracle = oracles["double_pendulum"]
+    idx = oracle.kanemb_udot_index(model)
+    rng = np.random.default_rng(7)
+    joints = [("revolute", "hinge1"), ("revolute", "hinge2")]
+    for _ in range(6):
+        x = _randomize(model, _initial_state(model), rng, joints)
+        q, u = oracle.from_kanemb(model, x)
+        M_o, _ = oracle.mass_forcing(q, u, dpend_params())
+        M_k = model.mass_matrix(x)[np.ix_(idx, idx)]
+        assert np.array_equal(M_k, M_k.T)
+        assert np.abs(M_k - M_o).max() <= TOL * np.abs(M_o).max(), (_fmt(M_k), _fmt(M_o))
