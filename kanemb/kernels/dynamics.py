@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 from kanemb.kernels.jit import kernel
-from kanemb.kernels.rotation import mul33
+from kanemb.kernels.rotation import load33, rotate_tensor33
 
 
 @kernel(inline="always")
@@ -61,29 +61,17 @@ def assemble(M, D):
         m = D_m[k]
         if m == 0.0 and not link_has_added[k]:
             continue
-        R00, R01, R02 = D_R[k, 0, 0], D_R[k, 0, 1], D_R[k, 0, 2]
-        R10, R11, R12 = D_R[k, 1, 0], D_R[k, 1, 1], D_R[k, 1, 2]
-        R20, R21, R22 = D_R[k, 2, 0], D_R[k, 2, 1], D_R[k, 2, 2]
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = load33(D_R, k)
         # I_N = (R Ib) R^T
-        B00, B01, B02 = D_Ib[k, 0, 0], D_Ib[k, 0, 1], D_Ib[k, 0, 2]
-        B10, B11, B12 = D_Ib[k, 1, 0], D_Ib[k, 1, 1], D_Ib[k, 1, 2]
-        B20, B21, B22 = D_Ib[k, 2, 0], D_Ib[k, 2, 1], D_Ib[k, 2, 2]
-        t00, t01, t02, t10, t11, t12, t20, t21, t22 = mul33(R00, R01, R02, R10, R11, R12, R20, R21, R22,
-                                                            B00, B01, B02, B10, B11, B12, B20, B21, B22)
-        I00, I01, I02, I10, I11, I12, I20, I21, I22 = mul33(t00, t01, t02, t10, t11, t12, t20, t21, t22,
-                                                            R00, R10, R20, R01, R11, R21, R02, R12, R22)
+        I00, I01, I02, I10, I11, I12, I20, I21, I22 = rotate_tensor33(R00, R01, R02, R10, R11, R12, R20, R21, R22,
+                                                                      D_Ib[k])
         w0, w1, w2 = D_w[k, 0], D_w[k, 1], D_w[k, 2]
         Iw0 = I00 * w0 + I01 * w1 + I02 * w2
         Iw1 = I10 * w0 + I11 * w1 + I12 * w2
         Iw2 = I20 * w0 + I21 * w1 + I22 * w2
         # Idot w (Idot given in body axes: mass-change rate, not rotation): ((R Id) R^T) w
-        B00, B01, B02 = D_Idot[k, 0, 0], D_Idot[k, 0, 1], D_Idot[k, 0, 2]
-        B10, B11, B12 = D_Idot[k, 1, 0], D_Idot[k, 1, 1], D_Idot[k, 1, 2]
-        B20, B21, B22 = D_Idot[k, 2, 0], D_Idot[k, 2, 1], D_Idot[k, 2, 2]
-        t00, t01, t02, t10, t11, t12, t20, t21, t22 = mul33(R00, R01, R02, R10, R11, R12, R20, R21, R22,
-                                                            B00, B01, B02, B10, B11, B12, B20, B21, B22)
-        d00, d01, d02, d10, d11, d12, d20, d21, d22 = mul33(t00, t01, t02, t10, t11, t12, t20, t21, t22,
-                                                            R00, R10, R20, R01, R11, R21, R02, R12, R22)
+        d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotate_tensor33(R00, R01, R02, R10, R11, R12, R20, R21, R22,
+                                                                      D_Idot[k])
         idw0 = d00 * w0 + d01 * w1 + d02 * w2
         idw1 = d10 * w0 + d11 * w1 + d12 * w2
         idw2 = d20 * w0 + d21 * w1 + d22 * w2

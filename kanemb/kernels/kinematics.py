@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from kanemb.kernels.jit import kernel
-from kanemb.kernels.rotation import axis_angle_matrix, mul33, quat_to_matrix
+from kanemb.kernels.rotation import axis_angle_matrix, load33, mul33, quat_to_matrix
 
 FREE, BALL, UNIVERSAL, REVOLUTE, PRISMATIC, FIXED = 0, 1, 2, 3, 4, 5
 
@@ -157,23 +157,12 @@ def forward_kinematics(M, D, x):
         ua = link_uadr[k]
         nuj = link_nu[k]
         # G = R_p Rpf ; rho = R_p sp (+ G d below)
-        f00, f01, f02 = link_Rpf[k, 0, 0], link_Rpf[k, 0, 1], link_Rpf[k, 0, 2]
-        f10, f11, f12 = link_Rpf[k, 1, 0], link_Rpf[k, 1, 1], link_Rpf[k, 1, 2]
-        f20, f21, f22 = link_Rpf[k, 2, 0], link_Rpf[k, 2, 1], link_Rpf[k, 2, 2]
+        f00, f01, f02, f10, f11, f12, f20, f21, f22 = load33(link_Rpf, k)
         sp0, sp1, sp2 = link_sp[k, 0], link_sp[k, 1], link_sp[k, 2]
         if p >= 0:
-            p00, p01, p02 = R[p, 0, 0], R[p, 0, 1], R[p, 0, 2]
-            p10, p11, p12 = R[p, 1, 0], R[p, 1, 1], R[p, 1, 2]
-            p20, p21, p22 = R[p, 2, 0], R[p, 2, 1], R[p, 2, 2]
-            g00 = p00 * f00 + p01 * f10 + p02 * f20
-            g01 = p00 * f01 + p01 * f11 + p02 * f21
-            g02 = p00 * f02 + p01 * f12 + p02 * f22
-            g10 = p10 * f00 + p11 * f10 + p12 * f20
-            g11 = p10 * f01 + p11 * f11 + p12 * f21
-            g12 = p10 * f02 + p11 * f12 + p12 * f22
-            g20 = p20 * f00 + p21 * f10 + p22 * f20
-            g21 = p20 * f01 + p21 * f11 + p22 * f21
-            g22 = p20 * f02 + p21 * f12 + p22 * f22
+            p00, p01, p02, p10, p11, p12, p20, p21, p22 = load33(R, p)
+            g00, g01, g02, g10, g11, g12, g20, g21, g22 = mul33(p00, p01, p02, p10, p11, p12, p20, p21, p22,
+                                                                f00, f01, f02, f10, f11, f12, f20, f21, f22)
             rho0 = p00 * sp0 + p01 * sp1 + p02 * sp2
             rho1 = p10 * sp0 + p11 * sp1 + p12 * sp2
             rho2 = p20 * sp0 + p21 * sp1 + p22 * sp2
@@ -279,18 +268,9 @@ def forward_kinematics(M, D, x):
         rho1 += g10 * d0 + g11 * d1 + g12 * d2
         rho2 += g20 * d0 + g21 * d1 + g22 * d2
         # R_k = (G Rj) Rcf^T
-        c00, c01, c02 = link_Rcf[k, 0, 0], link_Rcf[k, 0, 1], link_Rcf[k, 0, 2]
-        c10, c11, c12 = link_Rcf[k, 1, 0], link_Rcf[k, 1, 1], link_Rcf[k, 1, 2]
-        c20, c21, c22 = link_Rcf[k, 2, 0], link_Rcf[k, 2, 1], link_Rcf[k, 2, 2]
-        k00 = a00 * c00 + a01 * c01 + a02 * c02
-        k01 = a00 * c10 + a01 * c11 + a02 * c12
-        k02 = a00 * c20 + a01 * c21 + a02 * c22
-        k10 = a10 * c00 + a11 * c01 + a12 * c02
-        k11 = a10 * c10 + a11 * c11 + a12 * c12
-        k12 = a10 * c20 + a11 * c21 + a12 * c22
-        k20 = a20 * c00 + a21 * c01 + a22 * c02
-        k21 = a20 * c10 + a21 * c11 + a22 * c12
-        k22 = a20 * c20 + a21 * c21 + a22 * c22
+        c00, c01, c02, c10, c11, c12, c20, c21, c22 = load33(link_Rcf, k)
+        k00, k01, k02, k10, k11, k12, k20, k21, k22 = mul33(a00, a01, a02, a10, a11, a12, a20, a21, a22,
+                                                            c00, c10, c20, c01, c11, c21, c02, c12, c22)
         R[k, 0, 0], R[k, 0, 1], R[k, 0, 2] = k00, k01, k02
         R[k, 1, 0], R[k, 1, 1], R[k, 1, 2] = k10, k11, k12
         R[k, 2, 0], R[k, 2, 1], R[k, 2, 2] = k20, k21, k22

@@ -180,6 +180,21 @@ def rotation_matrix(q) -> np.ndarray:
 
 
 @kernel
+def load33(A, k):
+    """The 3x3 matrix A[k] as 9 row-major scalars (A: (n, 3, 3))."""
+    return (A[k, 0, 0], A[k, 0, 1], A[k, 0, 2], A[k, 1, 0], A[k, 1, 1], A[k, 1, 2], A[k, 2, 0], A[k, 2, 1], A[k, 2, 2])
+
+
+@kernel
+def rotate_tensor33(r00, r01, r02, r10, r11, r12, r20, r21, r22, B):
+    """(R B) R^T as 9 row-major scalars: a body-axes tensor B (3, 3) in the axes R maps to."""
+    t00, t01, t02, t10, t11, t12, t20, t21, t22 = mul33(r00, r01, r02, r10, r11, r12, r20, r21, r22,
+                                                        B[0, 0], B[0, 1], B[0, 2], B[1, 0], B[1, 1], B[1, 2],
+                                                        B[2, 0], B[2, 1], B[2, 2])
+    return mul33(t00, t01, t02, t10, t11, t12, t20, t21, t22, r00, r10, r20, r01, r11, r21, r02, r12, r22)
+
+
+@kernel
 def mul33(a00, a01, a02, a10, a11, a12, a20, a21, a22, b00, b01, b02, b10, b11, b12, b20, b21, b22):
     """Product A B of two row-major 3x3 matrices given as scalars (a 9-tuple, no array traffic)."""
     return (a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21, a00 * b02 + a01 * b12 + a02 * b22,

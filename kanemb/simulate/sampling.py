@@ -45,40 +45,21 @@ def write_row(M, D, t, x, row):
     for i in range(x.shape[0]):
         row[c] = x[i]
         c += 1
-    c = _put_out(D.out0, row, c)
-    c = _put_out(D.out1, row, c)
-    c = _put_out(D.out2, row, c)
-    c = _put_out(D.out3, row, c)
-    c = _put_out(D.out4, row, c)
-    c = _put_out(D.out5, row, c)
-    c = _put_out(D.out6, row, c)
-    c = _put_out(D.out7, row, c)
-    c = _put_out(D.out8, row, c)
-    c = _put_out(D.out9, row, c)
+    for out in _family_outputs(D):
+        c = _put_out(out, row, c)
+
+
+@kernel(inline="always")
+def _family_outputs(D):
+    """The force families' channel arrays in row order (all 2-D float64, so one indexable tuple):
+    families 0-6, then the canopy blocks (family ids 8-10)."""
+    return (D.out0, D.out1, D.out2, D.out3, D.out4, D.out5, D.out6, D.out7, D.out8, D.out9)
 
 
 @kernel
 def _family_value(D, fam, row, col):
-    """Channel (row, col) of force family fam's work array (families 8-10: the canopy blocks)."""
-    if fam == 0:
-        return D.out0[row, col]
-    if fam == 1:
-        return D.out1[row, col]
-    if fam == 2:
-        return D.out2[row, col]
-    if fam == 3:
-        return D.out3[row, col]
-    if fam == 4:
-        return D.out4[row, col]
-    if fam == 5:
-        return D.out5[row, col]
-    if fam == 6:
-        return D.out6[row, col]
-    if fam == 8:
-        return D.out7[row, col]
-    if fam == 9:
-        return D.out8[row, col]
-    return D.out9[row, col]
+    """Channel (row, col) of force family fam's work array (family 7, gravity, records no channels)."""
+    return _family_outputs(D)[fam if fam < 7 else fam - 1][row, col]
 
 
 @kernel
