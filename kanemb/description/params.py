@@ -53,7 +53,7 @@ class Param:
     default: default value, or REQUIRED.
     unit: SI unit string ("kg", "m", "N/m", "-" for dimensionless, "" for non-physical).
     doc: one-line description.
-    check: optional "positive", "nonnegative", "unit_interval" or a tuple of allowed strings.
+    check: optional "positive", "nonnegative", "unit_interval", "at_least_one" or a tuple of allowed strings.
     """
 
     name: str
@@ -191,6 +191,8 @@ def coerce(p: Param, v: Any, kind: str, item: str) -> Any:
         raise ModelError(f"{where} must be >= 0 (got {v!r}){unit}")
     if c == "unit_interval" and not 0 <= x <= 1:
         raise ModelError(f"{where} must be in [0, 1] (got {v!r}){unit}")
+    if c == "at_least_one" and not x >= 1:
+        raise ModelError(f"{where} must be >= 1 (got {v!r}){unit}")
     if isinstance(c, tuple) and x not in c:
         from kanemb.description.errors import did_you_mean
 

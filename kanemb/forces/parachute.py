@@ -85,6 +85,8 @@ PARACHUTE_TABLE = ParamTable(
         Param("t_line_stretch", "float", math.inf, "s", "Line-stretch time (inf until an event sets it; 0: open, first stage filled, from the start)."),
         Param("v_line_stretch", "float", math.nan, "m/s", "Airspeed at line stretch, set by the event (unset: current airspeed is used)."),
         Param("max_inflation", "float", 1.0, "-", "Largest inflated fraction of cds_full (cluster lag or failure; 0 = fails to inflate).", check="unit_interval"),
+        Param("overinflation", "float", 1.0, "-", "Overinflation: peak drag area over cds_full, reached at the end of the last fill, then relaxed to cds_full (1: none).", check="at_least_one"),
+        Param("overinflation_time", "float", 0.0, "s", "Time the drag area takes to relax from its overinflation peak to cds_full (0: the last fill time).", check="nonnegative"),
         Param("aero_point", "vec3", np.zeros(3), "m", "Aerodynamic reference point (centre of pressure), body axes from the body CM."),
         Param("am_center", "vec3", None, "m", "Apparent- and included-mass centre, body axes from the CM (default: aero_point)."),
         Param("axis", "vec3", np.array([0.0, 0.0, 1.0]), "-", "Canopy axis in body axes, skirt towards apex (normalised)."),
@@ -121,7 +123,7 @@ P_COLUMNS = [
     "aero_point_x", "aero_point_y", "aero_point_z", "am_center_x", "am_center_y", "am_center_z",
     "axis_x", "axis_y", "axis_z", "ct0", "cmq", "am_axial", "am_normal", "am_roll", "am_pitch",
     "included_mass_factor", "height_ratio", "wake_amplitude", "wake_exponent", "wake_max_deficit",
-    "wake_half_angle", "payload_diameter",
+    "wake_half_angle", "payload_diameter", "overinflation", "overinflation_time",
 ]
 I_COLUMNS = [
     "canopy_body", "wake_body", "n_reef", "ct_offset", "ct_length", "cn_offset", "cn_length",
@@ -164,6 +166,7 @@ _RC, _RT, _RF = 10, 13, 16
 _AP, _AM, _AX = 19, 22, 25
 _CT0, _CMQ, _K11, _K22, _K44, _K55, _KINC, _HR = range(28, 36)
 _WA, _WB, _WMAX, _WANG, _DPAY = range(36, 41)
+_OVER, _TOVER = 41, 42
 _CH_CDS, _CH_DP, _CH_F, _CH_M, _CH_A, _CH_Q, _CH_INF, _CH_MA, _CH_RE, _CH_WF, _CH_V, _CH_AMF, _CH_AMM, _CH_MAX, _CH_MI = (
     CHANNEL_COLUMN[n] for n, _, _ in CHANNELS)
 
@@ -293,6 +296,7 @@ def pack(rows: list, canopy_body_index: list, payload_body_index: list):
         p[_WA], p[_WB], p[_WMAX] = v["wake_amplitude"], v["wake_exponent"], v["wake_max_deficit"]
         p[_WANG] = math.radians(v["wake_half_angle_deg"])
         p[_DPAY] = v["payload_diameter"] or 0.0
+        p[_OVER], p[_TOVER] = v["overinflation"], v["overinflation_time"]
         I[i, 0] = int(canopy_body_index[i])
         I[i, 1] = int(payload_body_index[i]) if v["wake"] else -1
         if v["wake"] and I[i, 1] < 0:
@@ -384,12 +388,15 @@ def fill_cds(t, P, i, nreef, v_fallback):
     per disreef) grows from the value reached when it starts to its target (reef_cds[k], the last one
     cds_full) as (tau/t_fk)^j. t_f0 = n D0 / v_ls sqrt(target0 / cds_full) (t_f = n D0/v_ls unreefed),
     disreef fills n D0 / v_ls (sqrt(target) - sqrt(start value)) / sqrt(cds_full) unless given.
-    t_line_stretch = 0 means open from the start: the first fill is instantaneous. The result is
-    capped at max_inflation cds_full. v_fallback [m/s] is used when v_line_stretch is unset.
+    t_line_stretch = 0 means open from the start: the first fill is instantaneous. With overinflation
+    k > 1 the last fill aims at k cds_full, reached at its usual end, and the drag area then relaxes to
+    cds_full as a half cosine over overinflation_time (0: the last fill time); an instantaneous fill
+    does not overinflate. A canopy with max_inflation < 1 is capped at max_inflation cds_full and
+    never overinflates. v_fallback [m/s] is used when v_line_stretch is unset.
     Example: tests/parachute/test_parachute.py.
     """
     cfull = P[i, _CDSF]
-    cap = P[i, _MAXI] * cfull
+    cap = P[i, _MAXI] * cfull if P[i, _MAXI] < 1.0 else max(1.0, P[i, _OVER]) * cfull
     c0 = P[i, _CDS0]
     tls = P[i, _TLS]
     if not (t >= tls):  # also catches t_line_stretch = inf
@@ -409,10 +416,12 @@ def fill_cds(t, P, i, nreef, v_fallback):
     s = 0.0
     tf = 0.0 if tls == 0.0 else tf_full * (math.sqrt(target) - math.sqrt(c0)) / sq_full
     frm = c0
+    final = nreef == 0
     for k in range(1, nreef + 1):
         start = P[i, _RT + k - 1]
         if tau < start:
             break
+        final = k == nreef
         frm_k, _r = _seg(start, s, tf, frm, target, j)
         to_k = P[i, _RC + k] if k < nreef else cfull
         if P[i, _RF + k - 1] > 0.0:
@@ -422,10 +431,28 @@ def fill_cds(t, P, i, nreef, v_fallback):
         s = start
         frm = frm_k
         target = to_k
-    c, rate = _seg(tau, s, tf, frm, target, j)
+    if final and P[i, _OVER] > 1.0 and tf > 0.0:
+        c, rate = _overinflated(tau, s, tf, frm, cfull, P[i, _OVER], P[i, _TOVER], j)
+    else:
+        c, rate = _seg(tau, s, tf, frm, target, j)
     if c >= cap:
         return cap, 0.0
     return c, rate
+
+
+@kernel
+def _overinflated(tau, s, tf, frm, cfull, over, t_relax, j):
+    """Value and rate of the last fill with overinflation: to over cds_full at s + tf, then a half-cosine
+    relaxation to cds_full over t_relax (0: tf)."""
+    peak = over * cfull
+    if tau <= s + tf:
+        return _seg(tau, s, tf, frm, peak, j)
+    tr = t_relax if t_relax > 0.0 else tf
+    u = (tau - s - tf) / tr
+    if u >= 1.0:
+        return cfull, 0.0
+    return (cfull + (peak - cfull) * 0.5 * (1.0 + math.cos(math.pi * u)),
+            -(peak - cfull) * 0.5 * math.pi * math.sin(math.pi * u) / tr)
 
 
 @kernel

@@ -236,6 +236,9 @@ class Normalizer:
             if c == "unit_interval" and not 0 <= x <= 1:
                 self.P.add(mark, path, f"{w} must be in [0, 1] (got {x:g}){unit}")
                 return BAD
+            if c == "at_least_one" and not x >= 1:
+                self.P.add(mark, path, f"{w} must be >= 1 (got {x:g}){unit}")
+                return BAD
         return x
 
     def soft(self, v):

@@ -82,6 +82,54 @@ def test_max_inflation_cap():
     assert fill_cds(5.0, P, 1, 0, 10.0)[0] == 0.0
 
 
+def test_overinflation_peak_relaxation_and_rate():
+    """Overinflation k: the last fill reaches k cds_full at its usual end, then a half cosine back to
+    cds_full over overinflation_time; the returned rate is the derivative of the returned value."""
+    base = {"canopy_type": "flat_circular", "D0": 10.0, "t_line_stretch": 1.0, "v_line_stretch": 40.0}
+    P1, _, _ = pack([base], [0], [-1])
+    P, _, _ = pack([dict(base, overinflation=1.4, overinflation_time=1.5)], [0], [-1])
+    cfull = P[0, col("cds_full")]
+    tf = 8.0 * 10.0 / 40.0
+    assert fill_cds(1.0 + 0.5 * tf, P, 0, 0, 0.0)[0] == pytest.approx(1.4 * cfull * 0.25, rel=1e-12)
+    assert fill_cds(1.0 + tf, P, 0, 0, 0.0) == pytest.approx((1.4 * cfull, 0.0), abs=1e-9)
+    mid = fill_cds(1.0 + tf + 0.75, P, 0, 0, 0.0)
+    assert mid[0] == pytest.approx(1.2 * cfull, rel=1e-12)  # half way down the half cosine
+    assert mid[1] == pytest.approx(-0.4 * cfull * 0.5 * math.pi / 1.5, rel=1e-12)
+    assert fill_cds(1.0 + tf + 1.5, P, 0, 0, 0.0) == (cfull, 0.0)
+    assert fill_cds(50.0, P, 0, 0, 0.0) == (cfull, 0.0)
+    h = 1e-6
+    for t in (1.0 + 0.3 * tf, 1.0 + tf + 0.2, 1.0 + tf + 1.3):
+        d = (fill_cds(t + h, P, 0, 0, 0.0)[0] - fill_cds(t - h, P, 0, 0, 0.0)[0]) / (2 * h)
+        assert fill_cds(t, P, 0, 0, 0.0)[1] == pytest.approx(d, rel=1e-6)
+    # default relaxation time = the fill time; k = 1 is the plain fill, value for value
+    P2, _, _ = pack([dict(base, overinflation=1.4)], [0], [-1])
+    assert fill_cds(1.0 + 1.5 * tf, P2, 0, 0, 0.0)[0] == pytest.approx(1.2 * cfull, rel=1e-12)
+    P3, _, _ = pack([dict(base, overinflation=1.0)], [0], [-1])
+    for t in np.linspace(0.0, 6.0, 61):
+        assert fill_cds(t, P3, 0, 0, 0.0) == fill_cds(t, P1, 0, 0, 0.0)
+
+
+def test_overinflation_only_after_the_last_reef_stage_and_not_when_capped():
+    row = {"canopy_type": "ringsail", "D0": 20.0, "t_line_stretch": 2.0, "v_line_stretch": 50.0,
+           "reef_cds": [10.0, 60.0], "reef_times": [4.0, 8.0], "overinflation": 1.2}
+    P, _, _ = pack([row], [0], [-1])
+    cfull = P[0, col("cds_full")]
+    ts = np.linspace(0, 30, 3001)
+    c = np.array([fill_cds(t, P, 0, 2, 0.0)[0] for t in ts])
+    t_peak = 2.0 + 8.0 + 7.0 * 20.0 / 50.0 * (math.sqrt(cfull) - math.sqrt(60.0)) / math.sqrt(cfull)
+    assert fill_cds(t_peak, P, 0, 2, 0.0)[0] == pytest.approx(1.2 * cfull, rel=1e-12)
+    assert c.max() <= 1.2 * cfull * (1 + 1e-12)
+    assert np.all(c[ts < 10.0] <= 60.0)  # reefed plateaus unchanged
+    Pc, _, _ = pack([{"D0": 4.0, "t_line_stretch": 1.0, "v_line_stretch": 30.0, "max_inflation": 0.5,
+                      "overinflation": 1.5}], [0], [-1])
+    cc = [fill_cds(t, Pc, 0, 0, 0.0)[0] for t in np.linspace(0, 10, 201)]
+    assert max(cc) == pytest.approx(0.5 * Pc[0, col("cds_full")], rel=1e-12)
+    Po, _, _ = pack([{"D0": 4.0, "t_line_stretch": 0.0, "overinflation": 1.5}], [0], [-1])
+    assert fill_cds(0.0, Po, 0, 0, 30.0) == (Po[0, col("cds_full")], 0.0)  # open from the start: no peak
+    with pytest.raises(ModelError, match="overinflation must be >= 1"):
+        pack([{"D0": 4.0, "overinflation": 0.9}], [0], [-1])
+
+
 def test_reef_validation():
     with pytest.raises(ModelError, match="reef_times needs one disreef time"):
         pack([{"D0": 4.0, "reef_cds": [1.0]}], [0], [-1])
