@@ -34,8 +34,10 @@ _STAMP = "kanemb-kernel-sources.sha256"
 
 
 def kernel(fn=None, *, inline: str = "never", cache: bool = True):
-    """Compile fn as a hot-path kernel: `@kernel`, or `@kernel(inline="always")` (numba IR inlining,
-    for small helpers and for the bodies the entry points share). cache: numba's on-disk cache."""
+    """Compile fn as a hot-path kernel: `@kernel`, or `@kernel(inline="always")` (numba IR inlining)
+    for the bodies that read the Model/Data tuples, so that one entry point holds them whole. Small
+    scalar helpers stay plain `@kernel`: LLVM inlines them, and IR inlining at every call site costs
+    compile time (measured: 137 s -> 76 s of cold compile without it). cache: numba's on-disk cache."""
     def compile_(f):
         dispatcher = njit(inline=inline, cache=cache, _nrt=False)(f)
         if cache:
