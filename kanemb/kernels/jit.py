@@ -37,7 +37,7 @@ def kernel(fn=None, *, inline: str = "never", cache: bool = True):
     """Compile fn as a hot-path kernel: `@kernel`, or `@kernel(inline="always")` (numba IR inlining)
     for the bodies that read the Model/Data tuples, so that one entry point holds them whole. Small
     scalar helpers stay plain `@kernel`: LLVM inlines them, and IR inlining at every call site costs
-    compile time (measured: 137 s -> 76 s of cold compile without it). cache: numba's on-disk cache."""
+    compile time (measured: about 24 s of a 137 s cold compile of the RHS entry points). cache: numba's on-disk cache."""
     def compile_(f):
         dispatcher = njit(inline=inline, cache=cache, _nrt=False)(f)
         if cache:
