@@ -124,16 +124,35 @@ def study(runs, workers):
     return r
 
 
+def rk4_step_cost(m, nsteps, reps, h=1e-3):
+    """Microseconds per fixed RK4 step of kanemb's compiled integrator (no samples, no events)."""
+    from kanemb.simulate import integrators as I
+
+    M, D = m.arrays, m.make_data()
+    x0 = perturbed_state(m)
+    n = x0.shape[0]
+    none = np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
+
+    def run(k):
+        x = x0.copy()
+        st = np.zeros(5, dtype=np.int64)
+        code = I.integrate_segment(M, D, 1, x, 0.0, k * h, h, 1e-6, 1e-6, h, 1e-12, np.inf, 1.0,
+                                   np.zeros((1, 1)), 0, *none, np.zeros((14, n)), st, 10 * k, 1e-10)[0]
+        if code != I.DONE or st[0] != k:
+            raise RuntimeError(f"RK4 benchmark run ended with status {code} after {st[0]} of {k} steps")
+
+    run(2)
+    return best_time(run, nsteps, reps) * 1e6
+
+
 def peers(reps, rk4_steps=2000):
     out = {}
     s = models.rigid12()
     out["kanemb"] = rhs_cost(s, reps)
-    m = s.compile()
-    M, D = m.arrays, m.make_data()
-    x = perturbed_state(m)
-    xd = np.zeros_like(x)
-    # kanemb RK4 step (4 RHS evaluations + the update), like MuJoCo's mj_step with integrator RK4
-    out["kanemb"]["rk4_step_us"] = 4 * out["kanemb"]["njit_us"]
+    # kanemb RK4 step, measured like MuJoCo's mj_step(nstep=n) with integrator RK4: the compiled
+    # integrator loop over n fixed steps of 1 ms (4 RHS evaluations, the update, quaternion
+    # normalisation), no output samples
+    out["kanemb"]["rk4_step_us"] = rk4_step_cost(s.compile(), rk4_steps, max(5, reps // 20))
     try:
         from peers import mujoco_model
 
@@ -274,7 +293,7 @@ def print_table(res):
         add("rigid 12-DoF: kanemb model.xdot from Python", p["kanemb"]["python_xdot_us"], "us")
         if "rk4_step_us" in p.get("mujoco", {}):
             add("rigid 12-DoF: MuJoCo RK4 step (mj_step, nstep loop in C)", p["mujoco"]["rk4_step_us"], "us")
-            add("rigid 12-DoF: kanemb 4 RHS (= one RK4 step)", p["kanemb"]["rk4_step_us"], "us")
+            add("rigid 12-DoF: kanemb RK4 step (compiled integrator loop)", p["kanemb"]["rk4_step_us"], "us")
             add("  ratio kanemb / MuJoCo per RK4 step", p["ratio_kanemb_over_mujoco_rk4_step"], "-")
         else:
             rows.append(f"MuJoCo: {p.get('mujoco')}")

@@ -1,4 +1,4 @@
-"""Make the shared PRPS builders (prps_build.py, prps_linear.py) importable under --import-mode=importlib."""
+"""Make the shared PRPS helper prps_linear.py importable under --import-mode=importlib."""
 import os
 import sys
 

@@ -9,7 +9,7 @@ growth (filling model with a given fill_time t_f, exponent j, from cds_initial =
     int CdS dt = CdS_f t_f/(j+1) x^(j+1) (x = (t-t_ls)/t_f <= 1),  CdS_f (t_f/(j+1) + t - t_ls - t_f) after,
 
 and the recorded canopy force is F = 1/2 rho v^2 CdS(t) along -x. Two ways to make the system rigid:
-(a) one free body carrying the canopy; (b) the 12-DoF PRPS of prps_build with the riser swing, riser
+(a) one free body carrying the canopy; (b) the 12-DoF PRPS of kanemb.parachute.prps with the riser swing, riser
 stretch and canopy ball joints LOCKED (`locked: true`), the payload-riser-canopy line along the flight
 path (no moment arm), m = payload + riser + canopy.
 """
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import kanemb as kb
-from prps_build import build_prps
+from kanemb.parachute.prps import prps_system
 
 RHO, V0, TLS, TF, D0 = 1.1, 60.0, 0.2, 0.9, 8.53
 
@@ -50,7 +50,7 @@ def _single_body(j, apparent=False, extra_mass=0.0, open_from_start=False):
 
 
 def _locked_prps(j):
-    s = build_prps(D0=D0, payload_mass=100.0, rho=RHO, v0=0.0, open_at_start=False, apparent_mass=False,
+    s = prps_system(D0=D0, payload_mass=100.0, rho=RHO, v0=0.0, open_at_start=False, apparent_mass=False,
                    included=False, gravity=(0, 0, 0), fill_time=TF, fill_exponent=j)
     main = next(f for f in s.forces if f.name == "main")
     main.params = main.TABLE.resolve(dict(main.params, t_line_stretch=TLS), item="main")

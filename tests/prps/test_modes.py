@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import kanemb as kb
-from prps_build import build_prps
+from kanemb.parachute.prps import prps_system
 from prps_linear import eigenvalues
 
 G = 9.80665
@@ -24,7 +24,7 @@ def test_riser_stretch_frequency_two_mass():
     omega = sqrt(k / m_eff), m_eff = m1 m2 / (m1 + m2), m1 = payload + riser (the riser rides on the
     payload side of the prismatic joint), m2 = canopy."""
     k = 2.0e5
-    s = build_prps(payload_mass=100.0, rho=1.0, v0=0.0, open_at_start=False, gravity=(0, 0, 0), k_riser=k, c_riser=0.0)
+    s = prps_system(payload_mass=100.0, rho=1.0, v0=0.0, open_at_start=False, gravity=(0, 0, 0), k_riser=k, c_riser=0.0)
     _set(s, "riser", tension_only=False)  # linear about the natural length (the tension-only kink is at 0)
     model = s.compile()
     ev = eigenvalues(model, model.x0)
@@ -41,7 +41,7 @@ def test_riser_stretch_frequency_two_mass():
 def test_slack_riser_carries_no_compression():
     """Gravity off, canopy closed, riser stretched 5 cm and released: it pulls the bodies together,
     goes slack and must then carry no force, so the two ends drift at a constant relative speed."""
-    s = build_prps(payload_mass=100.0, rho=1.0, v0=0.0, open_at_start=False, gravity=(0, 0, 0), k_riser=2.0e4,
+    s = prps_system(payload_mass=100.0, rho=1.0, v0=0.0, open_at_start=False, gravity=(0, 0, 0), k_riser=2.0e4,
                    c_riser=200.0)
     j = next(j for j in s.joints if j.name == "riser_stretch")
     j.initial["q"] = np.array([0.05])
