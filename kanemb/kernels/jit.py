@@ -41,7 +41,7 @@ def kernel(fn=None, *, inline: str = "never", cache: bool = True):
     def compile_(f):
         dispatcher = njit(inline=inline, cache=cache, _nrt=False)(f)
         if cache:
-            drop_stale_cache(getattr(dispatcher._cache, "_cache_path", None))
+            drop_stale_cache(getattr(getattr(dispatcher, "_cache", None), "_cache_path", None))  # numba internals
         return dispatcher
 
     return compile_ if fn is None else compile_(fn)
