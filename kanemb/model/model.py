@@ -16,6 +16,7 @@ produce a new Model (`with_parameter`, `with_locked`, `without_body`, `with_rele
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -25,6 +26,7 @@ from numpy.typing import ArrayLike
 from kanemb.description.errors import ModelError, SimulationError, did_you_mean
 from kanemb.forces.python_force import add_python_loads
 from kanemb.kernels.dynamics import solve_dense
+from kanemb.kernels.entry import RhsTable
 from kanemb.kernels.kinematics import quaternion_rates
 from kanemb.kernels.rhs import DataArrays, evaluate, evaluate_loads, make_data, rhs, solve_loaded
 from kanemb.simulate.run import simulate as _simulate
@@ -51,6 +53,24 @@ class Model:
         self.x0 = x0
         self.x0.setflags(write=False)
         self.python_loads = list(python_loads)
+        self._init_evaluation_caches()
+
+    def _init_evaluation_caches(self):
+        # id(Data) -> (Data, table, call): the compiled RHS bound to that Data (kanemb.kernels.entry); the
+        # Data is held, so its id is not reused while the entry exists. Own Data per thread for the
+        # calls that pass none.
+        self._rhs_calls: dict = {}
+        self._own = threading.local()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_rhs_calls", None)
+        state.pop("_own", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._init_evaluation_caches()
 
     # -- what the run reads (the description's items and settings, read through the Model) ---------
     @property
@@ -119,10 +139,14 @@ class Model:
         return make_data(self.arrays, locked)
 
     def udot(self, t: float, x: ArrayLike, data: DataArrays | None = None) -> np.ndarray:
-        """Generalized accelerations at (t, x) [m/s^2 or rad/s^2]."""
-        D = data if data is not None else self.make_data()
-        x = np.ascontiguousarray(x, dtype=float)
-        if not self._evaluate(float(t), x, D):
+        """Generalized accelerations at (t [s], x) [m/s^2 or rad/s^2], a new array. data: the work
+        arrays the evaluation fills (default: the Model's own, one per thread)."""
+        D = data if data is not None else self._own_data()
+        x = _state_vector(x, self.nq + self.nu)
+        if self.python_loads:
+            if not self._evaluate(float(t), x, D):
+                raise_singular(self, D)
+        elif not self._rhs_call(D)(float(t), x, D.xd):
             raise_singular(self, D)
         return D.udot.copy()
 
@@ -133,13 +157,43 @@ class Model:
         add_python_loads(self.python_loads, t, D)
         return solve_loaded(self.arrays, D)
 
-    def xdot(self, t: float, x: ArrayLike, data: DataArrays | None = None) -> np.ndarray:
-        """State derivative [qdot; udot]."""
-        D = data if data is not None else self.make_data()
-        out = np.empty(self.nq + self.nu)
-        x = np.ascontiguousarray(x, dtype=float)
+    def xdot(
+        self, t: float, x: ArrayLike, data: DataArrays | None = None, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """State derivative [qdot; udot] at (t [s], x = [q; u]).
+
+        data: the work arrays the evaluation fills (a Data from `make_data`; default: the Model's
+        own, one per thread). out: a float64, C-contiguous, writable vector of length nq + nu to
+        write into and return (default: a new array). Raises SimulationError when the mass matrix is
+        not positive definite, ValueError for an x or out of the wrong length.
+
+        Models without Python loads call the compiled right-hand side through a pointer table bound
+        to the Data (`kanemb.kernels.entry.RhsTable`, made on the first call with that Data; the
+        numbers are those of `kanemb.kernels.rhs.rhs`, bit for bit). The Data's arrays must then
+        stay as made: never resize, reshape in place or retype them.
+
+        >>> import kanemb as kb
+        >>> s = kb.System("ball")
+        >>> s.add_body(kb.Body("ball", mass=2.0, inertia=[0.1, 0.1, 0.1]))
+        >>> s.add_joint(kb.Joint("free", type="free", parent="world", child="ball", velocity=[0, 0, 3.0]))
+        >>> s.add_force(kb.forces.Gravity("g"))
+        >>> m = s.compile()
+        >>> out = np.zeros(m.nq + m.nu)
+        >>> m.xdot(0.0, m.x0, out=out) is out, out[:3].tolist(), out[m.nq + 2].round(5).item()
+        (True, [0.0, 0.0, 3.0], -9.80665)
+        """
+        D = data if data is not None else self._own_data()
+        n = self.nq + self.nu
+        if not (type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and len(x) == n and x.flags.carray):
+            x = _state_vector(x, n)
+        if out is None:
+            out = np.empty(n)
+        elif not _is_vector(out, n):
+            raise ValueError(f"out must be a writable, C-contiguous float64 array of shape ({n},) (nq + nu)")
         if not self.python_loads:
-            if not rhs(float(t), x, self.arrays, D, out):
+            hit = self._rhs_calls.get(id(D))
+            call = hit[-1] if hit is not None and hit[0] is D else self._rhs_call(D)
+            if not call(float(t), x, out):
                 raise_singular(self, D)
             return out
         if not self._evaluate(float(t), x, D):
@@ -147,6 +201,33 @@ class Model:
         quaternion_rates(self.arrays, x, out, self.arrays.qgain)
         out[self.nq :] = D.udot
         return out
+
+    def _own_data(self) -> DataArrays:
+        D = getattr(self._own, "data", None)
+        if D is None:
+            D = self._own.data = self.make_data()
+        return D
+
+    def _rhs_call(self, D):
+        """The compiled RHS bound to Data D: call(t, x, xdot) -> bool (made once per Data)."""
+        hit = self._rhs_calls.get(id(D))
+        if hit is not None and hit[0] is D:
+            return hit[-1]
+        check_data(self, D)
+        M = self.arrays
+        try:
+            table = RhsTable(M, D)  # holds M and D alive while its addresses are in use
+            call = table.bound()
+        except TypeError:  # a field the table cannot hold: numba's ordinary (slower) call
+            table = None
+
+            def call(t, x, xdot):
+                return rhs(t, x, M, D, xdot)
+
+        if len(self._rhs_calls) >= _RHS_CALLS_KEPT:
+            del self._rhs_calls[next(iter(self._rhs_calls))]  # the oldest
+        self._rhs_calls[id(D)] = (D, table, call)
+        return call
 
     def kinematics(self, x: ArrayLike, data: DataArrays | None = None) -> DataArrays:
         """Data filled at state x (poses, velocities, loads) for inspection."""
@@ -240,6 +321,39 @@ class Model:
 
     def __repr__(self) -> str:
         return f"Model({self.name!r}, bodies={len(self.body_names)}, nq={self.nq}, nu={self.nu})"
+
+
+_RHS_CALLS_KEPT = 8  # Data bound per Model (each entry holds its Data alive)
+_F8 = np.dtype(np.float64)
+
+
+def _is_vector(a, n) -> bool:
+    """a is a writable, aligned, C-contiguous float64 ndarray of shape (n,)."""
+    return type(a) is np.ndarray and a.dtype is _F8 and a.ndim == 1 and len(a) == n and a.flags.carray
+
+
+def _state_vector(x, n) -> np.ndarray:
+    """x as a writable, C-contiguous float64 vector of length n: x itself when it is one, else a copy."""
+    if _is_vector(x, n):
+        return x
+    x = np.array(x, dtype=float)
+    if x.shape != (n,):
+        raise ValueError(f"the state x has shape {x.shape}; expected ({n},) (nq + nu)")
+    return x
+
+
+def check_data(model, D) -> None:
+    """Raise ValueError unless D has the fields, shapes and dtypes of `model.make_data()`."""
+    ref = model.make_data()
+    if getattr(D, "_fields", None) != ref._fields:
+        raise ValueError(f"data must be a Data made by model.make_data(), not a {type(D).__name__}")
+    for name, a, b in zip(ref._fields, D, ref, strict=True):
+        if not isinstance(a, np.ndarray) or a.shape != b.shape or a.dtype != b.dtype:
+            got = f"{a.dtype}{list(a.shape)}" if isinstance(a, np.ndarray) else type(a).__name__
+            raise ValueError(
+                f"data field '{name}' is {got}; this model needs {b.dtype}{list(b.shape)} "
+                "(make the data with model.make_data())"
+            )
 
 
 def raise_singular(model, D):

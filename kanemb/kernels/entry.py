@@ -1,0 +1,173 @@
+"""The right-hand side called from Python at a fixed, cheap signature: a pointer table.
+
+Calling the compiled `kanemb.kernels.rhs.rhs(t, x, M, D, xdot)` from Python makes numba type and
+unbox the Model and Data namedtuples (about a hundred arrays) on every call: about 9 us, several
+times the 12-DoF PRPS right-hand side itself. `RhsTable` binds one (Model arrays, Data) pair
+instead: it packs the address, shape and strides of every array of both namedtuples (and the
+value of every scalar field) into two int64 tables once, and a compiled entry, `rhs_table`,
+rebuilds the two namedtuples from the tables inside compiled code (no copy: the rebuilt arrays
+view the same memory) and calls the same compiled `rhs`. A call from Python then passes five
+small arrays through the overload's entry point (no type dispatch).
+
+The tables are built from the namedtuples' fields at run time, so arrays added to the Model or to
+the Data are covered without a list kept here. The namedtuple types come from `numba.typeof` of the
+pair itself, so the compiled `rhs` reached through the table is the very specialization the
+integrators and the dispatcher use (not a second compile).
+
+Lifetime rules (the table holds raw addresses):
+
+* An `RhsTable` keeps references to its Model arrays and Data, so their arrays live as long as it.
+* The arrays must not be reallocated or retyped under it: never `ndarray.resize(..., refcheck=False)`,
+  assign `.shape`/`.dtype`, or otherwise change an array of a Data that has a table (a namedtuple's
+  arrays cannot be replaced; make a new Data with `Model.make_data` instead: it gets its own table).
+* The entry does not check its arguments: `RhsTable.__call__` takes x and xdot already checked
+  (float64, C-contiguous, writable, length nq + nu), as `Model.xdot` does.
+
+`rhs_table` is compiled on first use (numba's on-disk cache keeps it for later processes), never at
+import.
+
+>>> import numpy as np
+>>> import kanemb as kb
+>>> s = kb.System("ball")
+>>> s.add_body(kb.Body("ball", mass=2.0, inertia=[0.1, 0.1, 0.1]))
+>>> s.add_joint(kb.Joint("free", type="free", parent="world", child="ball", velocity=[0, 0, 10.0]))
+>>> s.add_force(kb.forces.Gravity("g"))
+>>> m = s.compile()
+>>> D = m.make_data()
+>>> call = RhsTable(m.arrays, D)
+>>> x = m.initial_state(); out = np.zeros(m.nq + m.nu)
+>>> bool(call(0.0, x, out)), out[m.nq + 2].round(5).item()
+(True, -9.80665)
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numba
+import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
+
+from kanemb.kernels.jit import kernel
+from kanemb.kernels.rhs import rhs
+
+
+def table_of(nt) -> np.ndarray:
+    """The int64 table of a namedtuple of arrays and scalars: per array field its address, shape and
+    strides [bytes]; per scalar field its value (a float as its IEEE-754 bits). Raises TypeError for
+    a field of another kind (the caller then takes numba's ordinary call)."""
+    rows: list[int] = []
+    for name, v in zip(nt._fields, nt, strict=True):
+        if isinstance(v, np.ndarray):
+            rows.append(v.ctypes.data)
+            rows.extend(v.shape)
+            rows.extend(v.strides)
+        elif isinstance(v, (bool, np.bool_, int, np.integer)):
+            rows.append(int(v))
+        elif isinstance(v, (float, np.floating)):
+            rows.append(int(np.float64(v).view(np.int64)))
+        else:
+            raise TypeError(
+                f"field '{name}' of {type(nt).__name__} is a {type(v).__name__}, not an array or scalar"
+            )
+    return np.array(rows, dtype=np.int64)
+
+
+@intrinsic
+def _rebuild(typingctx, table, tyref):
+    """The namedtuple of type tyref with every array viewing the memory named by table (see table_of)."""
+    nty = tyref.instance_type
+    for fty in nty:
+        if not isinstance(fty, (types.Array, types.Integer, types.Float, types.Boolean)):
+            return None
+
+    def codegen(context, builder, sig, args):
+        base = make_array(sig.args[0])(context, builder, args[0]).data
+        k = 0
+
+        def word():
+            nonlocal k
+            v = builder.load(cgutils.gep(builder, base, k))
+            k += 1
+            return v
+
+        values = []
+        for fty in nty:
+            if isinstance(fty, types.Array):
+                ary = make_array(fty)(context, builder)
+                dtype = context.get_data_type(fty.dtype)
+                data = builder.inttoptr(word(), dtype.as_pointer())
+                shape = [word() for _ in range(fty.ndim)]
+                strides = [word() for _ in range(fty.ndim)]
+                populate_array(
+                    ary,
+                    data=data,
+                    shape=shape,
+                    strides=strides,
+                    itemsize=context.get_abi_sizeof(dtype),
+                    meminfo=None,
+                )
+                values.append(ary._getvalue())
+            elif isinstance(fty, types.Float):
+                bits = builder.bitcast(word(), context.get_value_type(types.float64))
+                values.append(context.cast(builder, bits, types.float64, fty))
+            elif isinstance(fty, types.Boolean):
+                values.append(context.cast(builder, word(), types.int64, fty))
+            else:
+                values.append(context.cast(builder, word(), types.int64, fty))
+        return context.make_tuple(builder, nty, values)
+
+    return nty(table, tyref), codegen
+
+
+@kernel
+def rhs_table(mtable, dtable, mtype, dtype, t, x, xdot):
+    """`rhs(t, x, M, D, xdot)` with M and D rebuilt from their tables (see table_of); the tables come
+    first so that `functools.partial` can bind them."""
+    return rhs(t, x, _rebuild(mtable, mtype), _rebuild(dtable, dtype), xdot)
+
+
+_F8_VECTOR = types.Array(types.float64, 1, "C")
+_I8_VECTOR = types.Array(types.int64, 1, "C")
+
+
+class RhsTable:
+    """The compiled right-hand side bound to one (Model arrays M, Data D) pair:
+    `call(t, x, xdot) -> bool` is `rhs(t, x, M, D, xdot)` without numba's per-call unboxing of M and D.
+    x and xdot must be float64, C-contiguous, writable vectors of length nq + nu (not checked here).
+    Raises TypeError when a field is neither an array nor a scalar (use `rhs` then)."""
+
+    __slots__ = ("M", "D", "_mtable", "_dtable", "_mtype", "_dtype", "_entry")
+
+    def __init__(self, M, D):
+        self.M = M
+        self.D = D
+        self._mtable = table_of(M)
+        self._dtable = table_of(D)
+        self._mtype = numba.typeof(M)
+        self._dtype = numba.typeof(D)
+        self._entry = None
+
+    def __call__(self, t, x, xdot) -> bool:
+        return self.bound()(t, x, xdot)
+
+    def bound(self):
+        """call(t, x, xdot) -> bool: the compiled entry with the tables bound (a C-level partial, no
+        Python frame per call; it holds the tables, not M and D: keep this RhsTable alive with it).
+        Compiles `rhs_table` for these namedtuple types on first use."""
+        if self._entry is None:
+            sig = (
+                _I8_VECTOR,
+                _I8_VECTOR,
+                types.TypeRef(self._mtype),
+                types.TypeRef(self._dtype),
+                types.float64,
+                _F8_VECTOR,
+                _F8_VECTOR,
+            )
+            entry = rhs_table.compile(sig)  # the overload's entry point (compiled, or loaded from the cache)
+            self._entry = functools.partial(entry, self._mtable, self._dtable, self._mtype, self._dtype)
+        return self._entry
