@@ -29,7 +29,13 @@ from numba import njit  # noqa: E402
 import models  # noqa: E402
 from kanemb.kernels.rhs import rhs  # noqa: E402
 
-TARGETS = {"prps_rhs_us": 5.0, "descent_s": 0.2, "cold_start_warm_cache_s": 3.0, "study_1000_s": 60.0}
+TARGETS = {
+    "prps_rhs_us": 5.0,
+    "xdot_overhead_us": 3.0,
+    "descent_s": 0.2,
+    "cold_start_warm_cache_s": 3.0,
+    "study_1000_s": 60.0,
+}
 
 
 @njit
@@ -60,15 +66,42 @@ def perturbed_state(m, seed=0):
     return x
 
 
-def rhs_cost(system, reps):
-    """us per RHS evaluation inside an njit loop, and per model.xdot call from Python."""
+def rhs_cost(system, reps, rounds=10):
+    """us per RHS evaluation inside an njit loop, and per call from Python: `model.xdot(t, x, D)`
+    (the pointer-table entry, kanemb.kernels.entry), the same with `out=`, and numba's ordinary
+    dispatch of `rhs(t, x, M, D, xdot)` with the model and data namedtuples (what model.xdot called
+    before the table). Interleaved: `rounds` rounds of short repeats of each, minimum over all."""
     m = system.compile()
     M, D = m.arrays, m.make_data()
     x = perturbed_state(m)
     xd = np.zeros_like(x)
-    njit_us = best_time(lambda n: _rhs_loop(n, x, M, D, xd), 300, reps) * 1e6
-    py_us = best_time(lambda n: [m.xdot(0.5, x, D) for _ in range(n)], 200, max(5, reps // 20)) * 1e6
-    return {"nq": m.nq, "nu": m.nu, "njit_us": njit_us, "python_xdot_us": py_us}
+    out = np.zeros_like(x)
+    fns = {
+        "njit_us": (lambda n: _rhs_loop(n, x, M, D, xd), 300, max(1, reps // rounds)),
+        "python_xdot_us": (
+            lambda n: [m.xdot(0.5, x, D) for _ in range(n)],
+            200,
+            max(2, reps // (10 * rounds)),
+        ),
+        "python_xdot_out_us": (
+            lambda n: [m.xdot(0.5, x, D, out) for _ in range(n)],
+            200,
+            max(2, reps // (10 * rounds)),
+        ),
+        "python_rhs_dispatch_us": (
+            lambda n: [rhs(0.5, x, M, D, out) for _ in range(n)],
+            200,
+            max(2, reps // (10 * rounds)),
+        ),
+    }
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(rounds):
+        for key, (fn, n, r) in fns.items():
+            best[key] = min(best[key], best_time(fn, n, r) * 1e6)
+    res = {"nq": m.nq, "nu": m.nu, **best, "rounds": rounds}
+    res["xdot_overhead_us"] = best["python_xdot_us"] - best["njit_us"]
+    res["xdot_out_overhead_us"] = best["python_xdot_out_us"] - best["njit_us"]
+    return res
 
 
 def descent(reps):
@@ -297,6 +330,16 @@ def main(argv=None):
     print(f"\nwritten {a.output}")
 
 
+def xdot_rows(add, r):
+    """The rows under a model.xdot figure: its overhead above the njit RHS, with out=, and numba's
+    ordinary dispatch (older results lack them)."""
+    if "xdot_overhead_us" not in r:
+        return
+    add("  overhead above the njit RHS", r["xdot_overhead_us"], "us", TARGETS["xdot_overhead_us"])
+    add("  model.xdot(t, x, D, out) (no allocation)", r["python_xdot_out_us"], "us")
+    add("  numba dispatch of rhs(t, x, M, D, xdot) from Python", r["python_rhs_dispatch_us"], "us")
+
+
 def print_table(res):
     rows = []
 
@@ -307,8 +350,10 @@ def print_table(res):
     if "prps_rhs" in res:
         add("PRPS 12-DoF RHS, njit loop", res["prps_rhs"]["njit_us"], "us", TARGETS["prps_rhs_us"])
         add("PRPS 12-DoF model.xdot from Python", res["prps_rhs"]["python_xdot_us"], "us")
+        xdot_rows(add, res["prps_rhs"])
         add("3-canopy cluster (24 DoF) RHS, njit loop", res["cluster3_rhs"]["njit_us"], "us")
         add("3-canopy cluster model.xdot from Python", res["cluster3_rhs"]["python_xdot_us"], "us")
+        xdot_rows(add, res["cluster3_rhs"])
     sc = res.get("scaling", {})
     for _k, v in sc.items():
         if not isinstance(v, dict) or "rhs_us" not in v:
