@@ -225,7 +225,7 @@ class Model:
                 return rhs(t, x, M, D, xdot)
 
         if len(self._rhs_calls) >= _RHS_CALLS_KEPT:
-            del self._rhs_calls[next(iter(self._rhs_calls))]  # the oldest
+            self._rhs_calls.pop(next(iter(self._rhs_calls)), None)  # the oldest
         self._rhs_calls[id(D)] = (D, table, call)
         return call
 

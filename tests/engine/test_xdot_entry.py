@@ -134,6 +134,25 @@ def test_each_data_gets_its_own_table(prps):
         gc.collect()
     assert len(prps._rhs_calls) <= 8
     assert np.array_equal(prps.xdot(1.0, x, locked), b)
+    # a Data with one array replaced is another Data: it gets its own table, which sees the new array
+    relocked = locked._replace(locked=np.zeros(prps.nu, dtype=np.int64))
+    assert np.array_equal(prps.xdot(1.0, x, relocked), a)
+    assert np.array_equal(prps.xdot(1.0, x, locked), b)
+
+
+def test_entry_is_a_kernel_compiled_lazily():
+    """rhs_table runs without numba's reference counting (kanemb.kernels.jit.kernel), and importing
+    kanemb compiles nothing for it: it compiles on the first call (a fresh process here)."""
+    import subprocess
+    import sys
+
+    assert entry.rhs_table.targetoptions["_nrt"] is False
+    code = (
+        "import kanemb, kanemb.model.model; from kanemb.kernels.entry import rhs_table; "
+        "print(len(rhs_table.overloads))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "0"
 
 
 def test_state_and_output_are_checked(prps):
