@@ -132,24 +132,60 @@ def rhs_table(mtable, dtable, mtype, dtype, t, x, xdot):
 
 _F8_VECTOR = types.Array(types.float64, 1, "C")
 _I8_VECTOR = types.Array(types.int64, 1, "C")
+_TYPES: dict = {}  # field-kind key -> numba type of the namedtuple (see type_of)
+_ENTRIES: dict = {}  # (Model type, Data type) -> rhs_table's compiled entry point
+
+
+def _kind(v):
+    """What numba.typeof reads of a field (None: not known here, ask numba.typeof)."""
+    t = type(v)
+    if t is np.ndarray:
+        f = v.flags
+        return (v.dtype, v.ndim, f.c_contiguous, f.f_contiguous, f.writeable)
+    if t is int:  # typeof depends on the value's range
+        return (t, -(2**63) <= v < 2**63)
+    if t is float or t is bool or isinstance(v, np.generic):
+        return t
+    return None
+
+
+def type_of(nt):
+    """numba.typeof(nt) (its argument type) for a namedtuple of arrays and scalars, cached by what
+    typeof reads of each field (dtype, ndim, contiguity, writability): numba.typeof itself takes
+    several us per array."""
+    key = (type(nt), *map(_kind, nt))
+    ty = _TYPES.get(key)
+    if ty is None:
+        ty = numba.typeof(nt)
+        if None not in key and len(_TYPES) < 256:
+            _TYPES[key] = ty
+    return ty
 
 
 class RhsTable:
     """The compiled right-hand side bound to one (Model arrays M, Data D) pair:
     `call(t, x, xdot) -> bool` is `rhs(t, x, M, D, xdot)` without numba's per-call unboxing of M and D.
     x and xdot must be float64, C-contiguous, writable vectors of length nq + nu (not checked here).
+    model_part: `other.model_part` of an RhsTable of the same M, to skip packing M again.
     Raises TypeError when a field is neither an array nor a scalar (use `rhs` then)."""
 
     __slots__ = ("M", "D", "_mtable", "_dtable", "_mtype", "_dtype", "_entry")
 
-    def __init__(self, M, D):
+    def __init__(self, M, D, model_part=None):
         self.M = M
         self.D = D
-        self._mtable = table_of(M)
+        if model_part is not None and model_part[0] is M:
+            _, self._mtable, self._mtype = model_part
+        else:
+            self._mtable, self._mtype = table_of(M), type_of(M)
         self._dtable = table_of(D)
-        self._mtype = numba.typeof(M)
-        self._dtype = numba.typeof(D)
+        self._dtype = type_of(D)
         self._entry = None
+
+    @property
+    def model_part(self):
+        """(M, M's table, M's numba type), for another RhsTable of the same M."""
+        return (self.M, self._mtable, self._mtype)
 
     def __call__(self, t, x, xdot) -> bool:
         return self.bound()(t, x, xdot)
@@ -157,17 +193,20 @@ class RhsTable:
     def bound(self):
         """call(t, x, xdot) -> bool: the compiled entry with the tables bound (a C-level partial, no
         Python frame per call; it holds the tables, not M and D: keep this RhsTable alive with it).
-        Compiles `rhs_table` for these namedtuple types on first use."""
+        Compiles `rhs_table` for these namedtuple types on first use (or loads it from the cache)."""
         if self._entry is None:
-            sig = (
-                _I8_VECTOR,
-                _I8_VECTOR,
-                types.TypeRef(self._mtype),
-                types.TypeRef(self._dtype),
-                types.float64,
-                _F8_VECTOR,
-                _F8_VECTOR,
-            )
-            entry = rhs_table.compile(sig)  # the overload's entry point (compiled, or loaded from the cache)
+            key = (self._mtype, self._dtype)
+            entry = _ENTRIES.get(key)
+            if entry is None:
+                sig = (
+                    _I8_VECTOR,
+                    _I8_VECTOR,
+                    types.TypeRef(self._mtype),
+                    types.TypeRef(self._dtype),
+                    types.float64,
+                    _F8_VECTOR,
+                    _F8_VECTOR,
+                )
+                entry = _ENTRIES[key] = rhs_table.compile(sig)  # the overload's entry point
             self._entry = functools.partial(entry, self._mtable, self._dtable, self._mtype, self._dtype)
         return self._entry

@@ -60,12 +60,14 @@ class Model:
         # Data is held, so its id is not reused while the entry exists. Own Data per thread for the
         # calls that pass none.
         self._rhs_calls: dict = {}
+        self._rhs_model_part = None  # the Model arrays' table (kanemb.kernels.entry.RhsTable.model_part)
+        self._data_layout = None  # (field, shape, dtype) of make_data's arrays, for check_data
         self._own = threading.local()
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        state.pop("_rhs_calls", None)
-        state.pop("_own", None)
+        for k in ("_rhs_calls", "_own", "_rhs_model_part", "_data_layout"):
+            state.pop(k, None)
         return state
 
     def __setstate__(self, state):
@@ -216,8 +218,9 @@ class Model:
         check_data(self, D)
         M = self.arrays
         try:
-            table = RhsTable(M, D)  # holds M and D alive while its addresses are in use
+            table = RhsTable(M, D, self._rhs_model_part)  # holds M and D alive while in use
             call = table.bound()
+            self._rhs_model_part = table.model_part
         except TypeError:  # a field the table cannot hold: numba's ordinary (slower) call
             table = None
 
@@ -344,14 +347,19 @@ def _state_vector(x, n) -> np.ndarray:
 
 def check_data(model, D) -> None:
     """Raise ValueError unless D has the fields, shapes and dtypes of `model.make_data()`."""
-    ref = model.make_data()
-    if getattr(D, "_fields", None) != ref._fields:
+    layout = getattr(model, "_data_layout", None)
+    if layout is None:
+        ref = model.make_data()
+        layout = model._data_layout = [
+            (name, a.shape, a.dtype) for name, a in zip(ref._fields, ref, strict=True)
+        ]
+    if getattr(D, "_fields", None) != tuple(name for name, _, _ in layout):
         raise ValueError(f"data must be a Data made by model.make_data(), not a {type(D).__name__}")
-    for name, a, b in zip(ref._fields, D, ref, strict=True):
-        if not isinstance(a, np.ndarray) or a.shape != b.shape or a.dtype != b.dtype:
+    for (name, shape, dtype), a in zip(layout, D, strict=True):
+        if not isinstance(a, np.ndarray) or a.shape != shape or a.dtype != dtype:
             got = f"{a.dtype}{list(a.shape)}" if isinstance(a, np.ndarray) else type(a).__name__
             raise ValueError(
-                f"data field '{name}' is {got}; this model needs {b.dtype}{list(b.shape)} "
+                f"data field '{name}' is {got}; this model needs {dtype}{list(shape)} "
                 "(make the data with model.make_data())"
             )
 

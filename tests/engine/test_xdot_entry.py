@@ -311,3 +311,25 @@ def test_table_refuses_fields_it_cannot_hold_and_the_model_falls_back(prps, monk
     monkeypatch.setattr("kanemb.model.model.RhsTable", refuse)
     x = random_state(prps, np.random.default_rng(2))
     assert np.array_equal(prps.xdot(0.3, x, prps.make_data()), reference(prps, 0.3, x)[0])
+
+
+Kinds = namedtuple("Kinds", "c f a ro empty i big flag x s")
+
+
+def test_cached_type_is_numbas_typeof():
+    """type_of caches numba.typeof by what it reads of each field: every layout, a read-only array,
+    an empty one, Python and numpy scalars (a Python int beyond int64 types differently)."""
+    import numba
+
+    ro = np.zeros(3)
+    ro.setflags(write=False)
+    base = np.zeros((4, 6))
+    cases = [
+        Kinds(base, base.T, base[:, ::2], ro, np.zeros((0, 3)), 3, 2**63 + 1, True, 0.5, np.int64(4)),
+        Kinds(
+            base, base, base, np.zeros(3), np.zeros((0, 3)), -(2**63), 5, np.bool_(False), 1.5, np.float64(4)
+        ),
+    ]
+    for k in cases + cases:  # the second pass reads the cache
+        assert entry.type_of(k) == numba.typeof(k)
+    assert entry.type_of(cases[0]) != entry.type_of(cases[1])
