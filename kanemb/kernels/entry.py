@@ -6,13 +6,14 @@ times the 12-DoF PRPS right-hand side itself. `RhsTable` binds one (Model arrays
 instead: it packs the address, shape and strides of every array of both namedtuples (and the
 value of every scalar field) into two int64 tables once, and a compiled entry, `rhs_table`,
 rebuilds the two namedtuples from the tables inside compiled code (no copy: the rebuilt arrays
-view the same memory) and calls the same compiled `rhs`. A call from Python then passes five
-small arrays through the overload's entry point (no type dispatch).
+view the same memory) and calls the same compiled `rhs`. A call from Python then passes the time,
+four small arrays (the two tables, x, xdot) and two type markers straight to the compiled overload's
+entry point (no type dispatch).
 
 The tables are built from the namedtuples' fields at run time, so arrays added to the Model or to
-the Data are covered without a list kept here. The namedtuple types come from `numba.typeof` of the
-pair itself, so the compiled `rhs` reached through the table is the very specialization the
-integrators and the dispatcher use (not a second compile).
+the Data are covered without a list kept here. The namedtuple types are `numba.typeof` of the pair
+itself (cached by what typeof reads of each field, `type_of`), so the compiled `rhs` reached through
+the table is the very specialization the integrators and the dispatcher use (not a second compile).
 
 Lifetime rules (the table holds raw addresses):
 
@@ -65,7 +66,7 @@ def table_of(nt) -> np.ndarray:
             rows.append(v.ctypes.data)
             rows.extend(v.shape)
             rows.extend(v.strides)
-        elif isinstance(v, (bool, np.bool_, int, np.integer)):
+        elif isinstance(v, (bool, np.bool_, int, np.integer)) and -(2**63) <= int(v) < 2**63:
             rows.append(int(v))
         elif isinstance(v, (float, np.floating)):
             rows.append(int(np.float64(v).view(np.int64)))

@@ -304,6 +304,8 @@ def test_rebuilt_tuple_views_strided_arrays_and_carries_scalars():
 def test_table_refuses_fields_it_cannot_hold_and_the_model_falls_back(prps, monkeypatch):
     with pytest.raises(TypeError, match="field 'n'"):
         entry.table_of(Packed(np.zeros(2), np.zeros(2), "seven", 0.1, True))
+    with pytest.raises(TypeError, match="field 'n'"):
+        entry.table_of(Packed(np.zeros(2), np.zeros(2), 2**64, 0.1, True))
 
     def refuse(M, D):
         raise TypeError("no table")
