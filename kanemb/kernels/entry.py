@@ -24,8 +24,8 @@ Lifetime rules (the table holds raw addresses):
 * The entry does not check its arguments: `RhsTable.__call__` takes x and xdot already checked
   (float64, C-contiguous, writable, length nq + nu), as `Model.xdot` does.
 
-`rhs_table` is compiled on first use (numba's on-disk cache keeps it for later processes), never at
-import.
+`rhs_table` (and, for models with Python loads, `loads_table` and `solve_table`) is compiled on
+first use (numba's on-disk cache keeps it for later processes), never at import.
 
 >>> import numpy as np
 >>> import kanemb as kb
@@ -53,7 +53,8 @@ from numba.extending import intrinsic
 from numba.np.arrayobj import make_array, populate_array
 
 from kanemb.kernels.jit import kernel
-from kanemb.kernels.rhs import rhs
+from kanemb.kernels.kinematics import quaternion_rates
+from kanemb.kernels.rhs import evaluate_loads, rhs, solve_loaded
 
 
 def table_of(nt) -> np.ndarray:
@@ -131,10 +132,30 @@ def rhs_table(mtable, dtable, mtype, dtype, t, x, xdot):
     return rhs(t, x, _rebuild(mtable, mtype), _rebuild(dtable, dtype), xdot)
 
 
+@kernel
+def loads_table(mtable, dtable, mtype, dtype, t, x):
+    """`evaluate_loads(t, x, M, D)` through the tables (models with Python loads: they come next)."""
+    evaluate_loads(t, x, _rebuild(mtable, mtype), _rebuild(dtable, dtype))
+
+
+@kernel
+def solve_table(mtable, dtable, mtype, dtype, x, xdot):
+    """`solve_loaded(M, D)` through the tables, then xdot = [qdot; udot] as `rhs` ends; False if
+    the mass matrix is singular."""
+    M = _rebuild(mtable, mtype)
+    D = _rebuild(dtable, dtype)
+    ok = solve_loaded(M, D)
+    quaternion_rates(M, x, xdot, M.qgain)
+    nq = M.nq
+    for a in range(D.udot.shape[0]):
+        xdot[nq + a] = D.udot[a]
+    return ok
+
+
 _F8_VECTOR = types.Array(types.float64, 1, "C")
 _I8_VECTOR = types.Array(types.int64, 1, "C")
 _TYPES: dict = {}  # field-kind key -> numba type of the namedtuple (see type_of)
-_ENTRIES: dict = {}  # (Model type, Data type) -> rhs_table's compiled entry point
+_ENTRIES: dict = {}  # (kernel name, Model type, Data type) -> the compiled entry point
 
 
 def _kind(v):
@@ -170,7 +191,7 @@ class RhsTable:
     model_part: `other.model_part` of an RhsTable of the same M, to skip packing M again.
     Raises TypeError when a field is neither an array nor a scalar (use `rhs` then)."""
 
-    __slots__ = ("M", "D", "_mtable", "_dtable", "_mtype", "_dtype", "_entry")
+    __slots__ = ("M", "D", "_mtable", "_dtable", "_mtype", "_dtype", "_bound")
 
     def __init__(self, M, D, model_part=None):
         self.M = M
@@ -181,7 +202,7 @@ class RhsTable:
             self._mtable, self._mtype = table_of(M), type_of(M)
         self._dtable = table_of(D)
         self._dtype = type_of(D)
-        self._entry = None
+        self._bound = {}
 
     @property
     def model_part(self):
@@ -192,22 +213,29 @@ class RhsTable:
         return self.bound()(t, x, xdot)
 
     def bound(self):
-        """call(t, x, xdot) -> bool: the compiled entry with the tables bound (a C-level partial, no
-        Python frame per call; it holds the tables, not M and D: keep this RhsTable alive with it).
-        Compiles `rhs_table` for these namedtuple types on first use (or loads it from the cache)."""
-        if self._entry is None:
-            key = (self._mtype, self._dtype)
+        """call(t, x, xdot) -> bool, `rhs(t, x, M, D, xdot)`: the compiled entry with the tables bound
+        (a C-level partial, no Python frame per call; it holds the tables, not M and D: keep this
+        RhsTable alive with it). Compiles `rhs_table` for these types on first use (or loads it
+        from numba's cache)."""
+        return self._entry(rhs_table, (types.float64, _F8_VECTOR, _F8_VECTOR))
+
+    def loads(self):
+        """call(t, x): `evaluate_loads(t, x, M, D)` (kinematics and the compiled loads), bound."""
+        return self._entry(loads_table, (types.float64, _F8_VECTOR))
+
+    def solve(self):
+        """call(x, xdot) -> bool: `solve_loaded(M, D)`, then xdot = [qdot; udot], bound."""
+        return self._entry(solve_table, (_F8_VECTOR, _F8_VECTOR))
+
+    def _entry(self, dispatcher, rest):
+        f = self._bound.get(dispatcher)
+        if f is None:
+            key = (dispatcher.py_func.__name__, self._mtype, self._dtype)
             entry = _ENTRIES.get(key)
             if entry is None:
-                sig = (
-                    _I8_VECTOR,
-                    _I8_VECTOR,
-                    types.TypeRef(self._mtype),
-                    types.TypeRef(self._dtype),
-                    types.float64,
-                    _F8_VECTOR,
-                    _F8_VECTOR,
-                )
-                entry = _ENTRIES[key] = rhs_table.compile(sig)  # the overload's entry point
-            self._entry = functools.partial(entry, self._mtable, self._dtable, self._mtype, self._dtype)
-        return self._entry
+                sig = (_I8_VECTOR, _I8_VECTOR, types.TypeRef(self._mtype), types.TypeRef(self._dtype), *rest)
+                entry = _ENTRIES[key] = dispatcher.compile(sig)  # the overload's entry point
+            f = self._bound[dispatcher] = functools.partial(
+                entry, self._mtable, self._dtable, self._mtype, self._dtype
+            )
+        return f

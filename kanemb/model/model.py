@@ -145,19 +145,26 @@ class Model:
         arrays the evaluation fills (default: the Model's own, one per thread)."""
         D = data if data is not None else self._own_data()
         x = _state_vector(x, self.nq + self.nu)
-        if self.python_loads:
-            if not self._evaluate(float(t), x, D):
-                raise_singular(self, D)
-        elif not self._rhs_call(D)(float(t), x, D.xd):
+        if not self._evaluate(float(t), x, D, D.xd):
             raise_singular(self, D)
         return D.udot.copy()
 
-    def _evaluate(self, t, x, D) -> bool:
+    def _evaluate(self, t, x, D, xdot) -> bool:
+        """Everything at (t, x) into D (as kanemb.kernels.rhs.evaluate) and [qdot; udot] into xdot;
+        False if the mass matrix is singular. x and xdot as Model.xdot checks them."""
+        table, call = self._bound(D)
         if not self.python_loads:
-            return evaluate(t, x, self.arrays, D)
+            return call(t, x, xdot)
+        if table is not None:  # compiled loads, the Python loads, then the solve
+            table.loads()(t, x)
+            add_python_loads(self.python_loads, t, D)
+            return table.solve()(x, xdot)
         evaluate_loads(t, x, self.arrays, D)
         add_python_loads(self.python_loads, t, D)
-        return solve_loaded(self.arrays, D)
+        ok = solve_loaded(self.arrays, D)
+        quaternion_rates(self.arrays, x, xdot, self.arrays.qgain)
+        xdot[self.nq :] = D.udot
+        return ok
 
     def xdot(
         self, t: float, x: ArrayLike, data: DataArrays | None = None, out: np.ndarray | None = None
@@ -169,10 +176,11 @@ class Model:
         write into and return (default: a new array). Raises SimulationError when the mass matrix is
         not positive definite, ValueError for an x or out of the wrong length.
 
-        Models without Python loads call the compiled right-hand side through a pointer table bound
-        to the Data (`kanemb.kernels.entry.RhsTable`, made on the first call with that Data; the
-        numbers are those of `kanemb.kernels.rhs.rhs`, bit for bit). The Data's arrays must then
-        stay as made: never resize, reshape in place or retype them.
+        The compiled kernels are called through a pointer table bound to the Data
+        (`kanemb.kernels.entry.RhsTable`, made on the first call with that Data; the numbers are
+        those of `kanemb.kernels.rhs.rhs`, bit for bit; a model with Python loads runs them between
+        the compiled loads and the solve). The Data's arrays must then stay as made: never resize,
+        reshape in place or retype them.
 
         >>> import kanemb as kb
         >>> s = kb.System("ball")
@@ -194,14 +202,12 @@ class Model:
             raise ValueError(f"out must be a writable, C-contiguous float64 array of shape ({n},) (nq + nu)")
         if not self.python_loads:
             hit = self._rhs_calls.get(id(D))
-            call = hit[-1] if hit is not None and hit[0] is D else self._rhs_call(D)
+            call = hit[-1] if hit is not None and hit[0] is D else self._bound(D)[1]
             if not call(float(t), x, out):
                 raise_singular(self, D)
             return out
-        if not self._evaluate(float(t), x, D):
+        if not self._evaluate(float(t), x, D, out):
             raise_singular(self, D)
-        quaternion_rates(self.arrays, x, out, self.arrays.qgain)
-        out[self.nq :] = D.udot
         return out
 
     def _own_data(self) -> DataArrays:
@@ -210,27 +216,31 @@ class Model:
             D = self._own.data = self.make_data()
         return D
 
-    def _rhs_call(self, D):
-        """The compiled RHS bound to Data D: call(t, x, xdot) -> bool (made once per Data)."""
+    def _bound(self, D):
+        """(table, call) for Data D, made once per Data: the pointer table (None when one cannot be
+        made) and call(t, x, xdot) -> bool, the compiled RHS (None for a model with Python loads)."""
         hit = self._rhs_calls.get(id(D))
         if hit is not None and hit[0] is D:
-            return hit[-1]
+            return hit[1:]
         check_data(self, D)
         M = self.arrays
+        call = None
         try:
             table = RhsTable(M, D, self._rhs_model_part)  # holds M and D alive while in use
-            call = table.bound()
             self._rhs_model_part = table.model_part
+            if not self.python_loads:
+                call = table.bound()
         except TypeError:  # a field the table cannot hold: numba's ordinary (slower) call
             table = None
+            if not self.python_loads:
 
-            def call(t, x, xdot):
-                return rhs(t, x, M, D, xdot)
+                def call(t, x, xdot):
+                    return rhs(t, x, M, D, xdot)
 
         if len(self._rhs_calls) >= _RHS_CALLS_KEPT:
             self._rhs_calls.pop(next(iter(self._rhs_calls)), None)  # the oldest
         self._rhs_calls[id(D)] = (D, table, call)
-        return call
+        return table, call
 
     def kinematics(self, x: ArrayLike, data: DataArrays | None = None) -> DataArrays:
         """Data filled at state x (poses, velocities, loads) for inspection."""

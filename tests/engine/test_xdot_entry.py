@@ -224,16 +224,36 @@ def _ball(push: bool):
     return s.compile()
 
 
+def python_loads_reference(model, t, x):
+    """The Python-load evaluation through numba's ordinary calls with a fresh Data."""
+    from kanemb.forces.python_force import add_python_loads
+    from kanemb.kernels.kinematics import quaternion_rates
+    from kanemb.kernels.rhs import evaluate_loads, solve_loaded
+
+    D = model.make_data()
+    M = model.arrays
+    out = np.zeros(model.nq + model.nu)
+    evaluate_loads(t, x, M, D)
+    add_python_loads(model.python_loads, t, D)
+    assert solve_loaded(M, D)
+    quaternion_rates(M, x, out, M.qgain)
+    out[model.nq :] = D.udot
+    return out
+
+
 def test_python_loads_model_reuses_its_data_exactly():
     """The Python-load path (compiled loads, Python loads, solve) with the Model's own Data equals a
     fresh Data; the load acts: the CM acceleration differs from the unpushed ball's by |F| / m."""
     model, plain = _ball(True), _ball(False)
     assert model.python_loads and not plain.python_loads
+    model.xdot(0.0, model.x0)
+    assert all(table is not None for _, table, _ in model._rhs_calls.values())  # the table path ran
     rng = np.random.default_rng(11)
     for _ in range(5):
         t = float(rng.uniform(0, 5))
         x = random_state(model, rng)
         fresh = model.xdot(t, x, model.make_data())
+        assert np.array_equal(fresh, python_loads_reference(model, t, x))
         assert np.array_equal(model.xdot(t, x), fresh)
         assert np.array_equal(model.udot(t, x), fresh[model.nq :])
         extra = fresh[model.nq : model.nq + 3] - plain.xdot(t, x)[model.nq : model.nq + 3]
@@ -313,6 +333,10 @@ def test_table_refuses_fields_it_cannot_hold_and_the_model_falls_back(prps, monk
     monkeypatch.setattr("kanemb.model.model.RhsTable", refuse)
     x = random_state(prps, np.random.default_rng(2))
     assert np.array_equal(prps.xdot(0.3, x, prps.make_data()), reference(prps, 0.3, x)[0])
+    pushed = _ball(True)
+    x = random_state(pushed, np.random.default_rng(4))
+    assert np.array_equal(pushed.xdot(0.3, x), python_loads_reference(pushed, 0.3, x))
+    assert np.array_equal(pushed.udot(0.3, x), python_loads_reference(pushed, 0.3, x)[pushed.nq :])
 
 
 Kinds = namedtuple("Kinds", "c f a ro empty i big flag x s")
