@@ -299,6 +299,9 @@ def main(argv=None):
     if "rhs" in only:
         res["prps_rhs"] = rhs_cost(models.prps(), reps)
         res["cluster3_rhs"] = rhs_cost(models.cluster3(), reps)
+        from xdot_paths import xdot_paths
+
+        res["xdot_paths"] = xdot_paths(rounds=3 if a.quick else 5)
     if "scaling" in only:
         from scaling import scaling
 
@@ -354,6 +357,15 @@ def print_table(res):
         add("3-canopy cluster (24 DoF) RHS, njit loop", res["cluster3_rhs"]["njit_us"], "us")
         add("3-canopy cluster model.xdot from Python", res["cluster3_rhs"]["python_xdot_us"], "us")
         xdot_rows(add, res["cluster3_rhs"])
+    if "xdot_paths" in res:
+        xp = res["xdot_paths"]
+        for key, what, unit in (
+            ("scipy_us_per_eval", "PRPS scipy-RK45 per evaluation", "us"),
+            ("linearize_ms", "PRPS linearize about trim", "ms"),
+            ("python_loads_xdot_us", "Python-load ball model.xdot", "us"),
+        ):
+            add(f"{what}: table", xp["table"][key], unit)
+            add("  the same through numba's dispatch", xp["dispatch"][key], unit)
     sc = res.get("scaling", {})
     for _k, v in sc.items():
         if not isinstance(v, dict) or "rhs_us" not in v:
