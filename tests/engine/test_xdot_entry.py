@@ -141,18 +141,19 @@ def test_each_data_gets_its_own_table(prps):
 
 
 def test_entry_is_a_kernel_compiled_lazily():
-    """rhs_table runs without numba's reference counting (kanemb.kernels.jit.kernel), and importing
-    kanemb compiles nothing for it: it compiles on the first call (a fresh process here)."""
+    """The entries run without numba's reference counting (kanemb.kernels.jit.kernel), and importing
+    kanemb compiles nothing for them: they compile on their first call (a fresh process here)."""
     import subprocess
     import sys
 
-    assert entry.rhs_table.targetoptions["_nrt"] is False
+    for d in (entry.rhs_table, entry.loads_table, entry.solve_table):
+        assert d.targetoptions["_nrt"] is False, d
     code = (
-        "import kanemb, kanemb.model.model; from kanemb.kernels.entry import rhs_table; "
-        "print(len(rhs_table.overloads))"
+        "import kanemb, kanemb.model.model; from kanemb.kernels import entry as e; "
+        "print(len(e.rhs_table.overloads), len(e.loads_table.overloads), len(e.solve_table.overloads))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "0"
+    assert out.split() == ["0", "0", "0"]
 
 
 def test_state_and_output_are_checked(prps):
