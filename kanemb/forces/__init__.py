@@ -1,6 +1,9 @@
-"""Force families. Each family is a module with a parameter table, a description class, a `pack()`,
-its compiled kernels (`kanemb.kernels.jit.kernel`) and one `Family` record (kanemb.forces.family);
-`FAMILIES` (kanemb.forces.registry) lists them in the order the right-hand side applies them.
+"""Force families. Each family has a description module (parameter table, channels, description
+class, `pack()` and one `Family` record, kanemb.forces.family; no numba) and its compiled kernels
+(`kanemb.kernels.jit.kernel`): `kanemb.forces.descriptions.<family>` beside `kanemb.forces.<family>`
+for the general families, `kanemb.parachute.description` beside `kanemb.parachute.canopy` and
+`kanemb.parachute.cluster` for the parachute family. `FAMILIES` (kanemb.forces.registry) lists the
+records in the order the right-hand side applies them.
 
 The names below are loaded on first use, so that a family module may import `kanemb.forces.base`
 without importing every other family first.
@@ -20,14 +23,14 @@ _WHERE = {
     "Family": "kanemb.forces.family",
     "Force": "kanemb.forces.base",
     "Channel": "kanemb.forces.base",
-    "Gravity": "kanemb.forces.gravity",
-    "SpringDamper": "kanemb.forces.springs",
-    "JointSpringDamper": "kanemb.forces.springs",
-    "Drag": "kanemb.forces.drag",
-    "PointForce": "kanemb.forces.applied",
-    "PointTorque": "kanemb.forces.applied",
-    "DampingTorque": "kanemb.forces.applied",
-    "MassFlow": "kanemb.forces.massflow",
+    "Gravity": "kanemb.forces.descriptions.gravity",
+    "SpringDamper": "kanemb.forces.descriptions.springs",
+    "JointSpringDamper": "kanemb.forces.descriptions.springs",
+    "Drag": "kanemb.forces.descriptions.drag",
+    "PointForce": "kanemb.forces.descriptions.applied",
+    "PointTorque": "kanemb.forces.descriptions.applied",
+    "DampingTorque": "kanemb.forces.descriptions.applied",
+    "MassFlow": "kanemb.forces.descriptions.massflow",
     "Parachute": "kanemb.parachute.description",
     "ClusterInterference": "kanemb.parachute.description",
     "CanopyContact": "kanemb.parachute.description",

@@ -1,36 +1,19 @@
-"""Uniform gravity: F_k += m_k g for every body (structural mass; included air is buoyant)."""
+"""Uniform gravity: F_k += m_k g for every body (structural mass; included air is buoyant).
+
+This module holds the family's kernels; its table, description class, `pack` and `Family` record
+are in `kanemb.forces.descriptions.gravity` (no numba) and re-exported here.
+"""
 
 from __future__ import annotations
 
-import numpy as np
-
-from kanemb.description.params import Param, ParamTable
-from kanemb.forces.base import Channel, Force
-from kanemb.forces.family import Call, Family
-from kanemb.kernels.jit import kernel
-
-TABLE = ParamTable(
-    "gravity",
-    [Param("enabled", "bool", True, "", "Apply the environment's gravity vector to every body's mass.")],
-    doc="Uniform gravity from environment.gravity [m/s^2], acting at each body's CM.",
+from kanemb.forces.descriptions.gravity import (  # noqa: F401  (re-exported: the family's table, description and record)
+    CHANNELS,
+    FAMILY,
+    TABLE,
+    Gravity,
+    pack,
 )
-CHANNELS: list[Channel] = []
-
-
-class Gravity(Force):
-    """Uniform gravity (the vector is environment.gravity, m/s^2).
-
-    >>> Gravity("gravity").params["enabled"]
-    True
-    """
-
-    family = "gravity"
-    TABLE = TABLE
-
-
-def pack(forces, ctx):
-    on = any(f.params["enabled"] for f in forces)
-    return {"grav_on": np.int64(1 if on else 0)}
+from kanemb.kernels.jit import kernel
 
 
 @kernel
@@ -42,15 +25,3 @@ def apply(on, g, m, F):
         F[k, 0] += m[k] * g[0]
         F[k, 1] += m[k] * g[1]
         F[k, 2] += m[k] * g[2]
-
-
-FAMILY = Family(
-    "gravity",
-    (Gravity,),
-    ("grav_on",),
-    pack,
-    calls=(
-        Call("kanemb.environment:env_gravity", ("M.env", "D.g")),
-        Call("kanemb.forces.gravity:apply", ("M.grav_on", "D.g", "D.m", "D.F")),
-    ),
-)

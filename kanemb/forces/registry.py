@@ -2,7 +2,9 @@
 
 Order matters in one place: gravity acts on the structural mass before the canopies add their included
 air (included air is buoyant). Adding a family to kanemb is one module with a `Family` record and one
-line here. A family kept outside the package is added by naming its record in the environment variable
+line here. The registry imports the families' description modules only (no numba): the records name
+their kernels by "module:function" strings, which the right-hand side imports when it is generated.
+A family kept outside the package is added by naming its record in the environment variable
 KANEMB_FORCE_FAMILIES ("module:attribute", several separated by commas) before kanemb is imported; it
 runs after the built-in ones (docs/architecture.md, "How to add a force family").
 
@@ -17,7 +19,8 @@ from __future__ import annotations
 import importlib
 import os
 
-from kanemb.forces import applied, drag, gravity, massflow, python_force, springs
+from kanemb.forces import python_force
+from kanemb.forces.descriptions import applied, drag, gravity, massflow, springs
 from kanemb.forces.family import Family
 from kanemb.parachute import description as parachute
 

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from kanemb.description.rotations import quat_from_euler, quat_mul  # noqa: F401  (re-exported: build-time helpers)
 from kanemb.kernels.jit import kernel
 
 
@@ -134,49 +135,9 @@ def matmul3T(A, B, out):
             out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
 
 
-def quat_from_euler(angles, sequence: str = "ZYX", unit: str = "rad") -> np.ndarray:
-    """Quaternion (w, x, y, z) of intrinsic rotations about body axes in `sequence` order.
-
-    `unit` must be 'deg' or 'rad' (never a silent default in model files).
-
-    >>> quat_from_euler([90, 0, 0], "ZYX", "deg").round(6).tolist()
-    [0.707107, 0.0, 0.0, 0.707107]
-    """
-    if unit not in ("deg", "rad"):
-        raise ValueError(f"Euler angle unit must be 'deg' or 'rad' (got {unit!r})")
-    seq = sequence.upper()
-    if len(seq) != 3 or any(c not in "XYZ" for c in seq) or seq[0] == seq[1] or seq[1] == seq[2]:
-        raise ValueError(
-            f"Euler sequence must be 3 letters of X, Y, Z without repeats in a row (got {sequence!r})"
-        )
-    a = np.asarray(angles, dtype=float)
-    if unit == "deg":
-        a = np.radians(a)
-    q = np.array([1.0, 0.0, 0.0, 0.0])
-    for ax, ang in zip(seq, a):
-        e = np.zeros(3)
-        e["XYZ".index(ax)] = 1.0
-        r = np.concatenate(([math.cos(ang / 2)], math.sin(ang / 2) * e))
-        q = quat_mul(q, r)
-    return q / np.linalg.norm(q)
-
-
-def quat_mul(p, q) -> np.ndarray:
-    """Hamilton product p (x) q of scalar-first quaternions."""
-    pw, px, py, pz = p
-    qw, qx, qy, qz = q
-    return np.array(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ]
-    )
-
-
 def rotation_matrix(q) -> np.ndarray:
-    """3x3 rotation matrix of quaternion q (numpy convenience for build-time code)."""
+    """3x3 rotation matrix of quaternion q through the compiled kernel (build-time code that imports no
+    numba uses `kanemb.description.rotations.rotation_matrix`, the same arithmetic)."""
     R = np.empty((3, 3))
     quat_to_matrix(np.asarray(q, dtype=float), R)
     return R

@@ -20,6 +20,8 @@ import re
 import yaml
 
 from kanemb.description.errors import ModelError, did_you_mean
+from kanemb.description.packing import pack_system, parse_signal
+from kanemb.description.recording import check_settings
 from kanemb.modelfile import includes
 from kanemb.modelfile import overrides as ovmod
 from kanemb.modelfile.expressions import DependencyError, ExprError, Scope
@@ -427,16 +429,12 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
             "the model has no bodies: give at least one under 'bodies' (and a joint connecting it to 'world')",
         )
     if len(P) == 0:
-        from kanemb.model.compile import compile_system
-
         try:
-            model = compile_system(system)
+            model = pack_system(system)  # every error a compile finds, without the kernels
         except ModelError as e:
             _add_model_error(P, e, doc, infos)
         else:
             _check_event_sets(doc, system, model, P)
-            from kanemb.simulate.run import check_settings
-
             try:
                 check_settings(model)
             except ModelError as e:
@@ -447,8 +445,6 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
 def _check_event_sets(doc, system, model, P):
     """`set` actions: the parameter exists in the force's table, the value is valid for it, and a value
     signal names bodies, joints and channels that exist (compile does not look at actions)."""
-    from kanemb.model.compile import parse_signal
-
     events = doc.get("events")
     if not isinstance(events, MDict):
         return

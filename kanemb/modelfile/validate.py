@@ -565,7 +565,7 @@ class Normalizer:
             ang = self.vector(e, 3, None, a, "euler", f"{path}.euler", f"{what}: attitude euler")
             if ang is BAD:
                 return BAD
-            from kanemb.kernels.rotation import quat_from_euler
+            from kanemb.description.rotations import quat_from_euler
 
             return [float(x) for x in quat_from_euler(ang, seq.upper(), unit)]
         self.P.add(

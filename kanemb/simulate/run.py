@@ -15,10 +15,15 @@ import time as _time
 import numpy as np
 
 from kanemb.description.errors import ModelError, SimulationError
-from kanemb.forces.registry import FAMILIES
+from kanemb.description.recording import (  # noqa: F401  (re-exported)
+    BODY_SERIES,
+    BUFFER_BYTES,
+    _precheck,
+    check_settings,
+    row_layout,
+)
 from kanemb.parachute.fill import next_fill_record, record_fill_values
 from kanemb.simulate import integrators as I
-from kanemb.simulate.sampling import BODY_COLS
 
 _STATUS_TEXT = {
     I.STEP_TOO_SMALL: "step size fell below min_step",
@@ -26,46 +31,6 @@ _STATUS_TEXT = {
     I.MAX_STEPS: "step limit (max_steps) reached",
     I.NONFINITE: "state became non-finite",
 }
-BODY_SERIES = (
-    ("position", 3, "m"),
-    ("velocity", 3, "m/s"),
-    ("orientation", 4, "-"),
-    ("angular_velocity", 3, "rad/s"),
-    ("angular_velocity_body", 3, "rad/s"),
-    ("mass", 1, "kg"),
-)
-
-
-def row_layout(model):
-    """[(path, first column, width, units)] for the rows that write_row produces for this model."""
-    out = []
-    c = 1
-    for b in model.body_names:
-        for name, w, unit in BODY_SERIES:
-            out.append((f"/bodies/{b}/{name}", c, w, unit))
-            c += w
-    assert c == 1 + BODY_COLS * len(model.body_names)
-    from kanemb.description.joint import COORD_UNITS
-
-    for jn, j in model.joint_info.items():
-        qu, uu = COORD_UNITS[j["type"]]
-        if j["nq"]:
-            out.append((f"/joints/{jn}/q", c + j["qadr"], j["nq"], qu))
-    for jn, j in model.joint_info.items():
-        qu, uu = COORD_UNITS[j["type"]]
-        if j["nu"]:
-            out.append((f"/joints/{jn}/u", c + model.nq + j["uadr"], j["nu"], uu))
-    c += model.nq + model.nu
-    for fam in FAMILIES:  # each output array, instance by instance (kanemb.simulate.sampling)
-        mine = [f for f in model.forces if f.family in fam.names]
-        for o in fam.outputs:
-            for f in mine:
-                col = c
-                for ch in o.channels:
-                    out.append((f"/forces/{f.name}/{ch.name}", col, ch.size, ch.unit))
-                    col += ch.size
-                c += o.width
-    return out, c
 
 
 ENVIRONMENT_SERIES = (("/environment/wind", (3,), "m/s"), ("/environment/density", (), "kg/m^3"))
@@ -206,54 +171,6 @@ def group_attrs_of(model) -> dict:
 #: Wall-clock seconds one call of the compiled integrator may take before it returns to Python, so
 #: that flushing, progress and signals (Ctrl-C, SIGTERM) work whatever the step size.
 SLICE_SECONDS = 0.25
-#: Largest sample buffer of one integrator call [bytes].
-BUFFER_BYTES = 32 * 2**20
-
-
-def _precheck(model, settings, t_end, out_dt, method, ncol):
-    """Settings whose consequences are known before the first step; raises ModelError (nothing run)."""
-    if not (math.isfinite(float(t_end)) and t_end >= 0):
-        raise ModelError(f"solver.t_end must be a finite number >= 0 [s] (got {t_end!r})")
-    if settings["max_steps"] >= 2**62:
-        raise ModelError(f"solver.max_steps must be below 2^62 (got {settings['max_steps']!r})")
-    rows_max = max(64, BUFFER_BYTES // (8 * ncol))
-    step = settings["step"] if method == 1 else settings["max_step"]
-    if method == 1 and step / out_dt > rows_max // 4 - 3:
-        raise ModelError(
-            f"output.interval = {out_dt:g} s is {step / out_dt:.3g} times smaller than solver.step = "
-            f"{step:g} s; at most {rows_max // 4 - 3} samples per rk4 step can be recorded: "
-            "raise output.interval or lower solver.step"
-        )
-    limit = float(model.output.get("max_size", math.inf)) * 1e6
-    rows = float(t_end) / out_dt + 1.0
-    est = rows * 8.0 * (ncol + 4)
-    if est > limit:
-        msg = (
-            f"t_end / output.interval = {rows:.4g} samples of about {8 * (ncol + 4)} bytes each "
-            f"would record {est / 1e6:.4g} MB, more than output.max_size = {limit / 1e6:g} MB; "
-            "raise output.max_size (MB) or output.interval, or lower solver.t_end"
-        )
-        raise ModelError(msg)
-    return rows_max
-
-
-def check_settings(model, t_end=None, **overrides) -> None:
-    """Raise ModelError for solver and output settings that cannot work for this model (what
-    :func:`simulate` refuses before its first step; ``kanemb check`` reports it too)."""
-    from kanemb.description.system import SOLVER_TABLE
-
-    settings = dict(model.solver)
-    settings.update({k: v for k, v in overrides.items() if v is not None})
-    settings = SOLVER_TABLE.resolve(settings, "solver")
-    method = 1 if settings["method"] == "rk4" else 0
-    _precheck(
-        model,
-        settings,
-        settings["t_end"] if t_end is None else t_end,
-        float(model.output["interval"]),
-        method,
-        row_layout(model)[1],
-    )
 
 
 def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=False, **overrides):
@@ -290,7 +207,7 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
     if len(model.body_names) == 0:
         raise ModelError(f"model '{model.name}' has no bodies: nothing to simulate")
     _layout0, ncol0 = row_layout(model)
-    rows_max = _precheck(model, settings, t_end, out_dt, method, ncol0)
+    rows_max = _precheck(model, settings, t_end, out_dt, method, ncol0, BUFFER_BYTES)
 
     attrs = {
         "model_name": model.name,

@@ -1,6 +1,6 @@
 """What is recorded at a sample and what an event condition reads, both from the Data arrays.
 
-Row layout (see `row_layout` in kanemb.simulate.run): time; per body position (3), velocity (3),
+Row layout (see `row_layout` in kanemb.description.recording): time; per body position (3), velocity (3),
 quaternion (4), angular velocity inertial (3) and body axes (3), mass (1); the state x; then every
 family output array (kanemb.forces.registry.OUTPUTS, in that order), row by row.
 """
@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import math
 
+from kanemb.description.recording import BODY_COLS  # noqa: F401  (columns per body, one definition)
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.rhs import family_outputs
 from kanemb.kernels.rotation import matrix_to_quat
-
-BODY_COLS = 17
 
 
 @kernel

@@ -1,0 +1,117 @@
+"""What a run records and the settings it refuses before its first step (the description layer: no numba).
+
+`row_layout` gives the columns of the rows the integrator writes (kanemb.simulate.sampling
+`write_row`): time; per body position (3), velocity (3), quaternion (4), angular velocity inertial
+(3) and body axes (3), mass (1); the state x; then every family output array in registry order,
+instance by instance. `check_settings` raises what `kanemb.simulate.run.simulate` would refuse (an
+output larger than output.max_size, more samples per rk4 step than a buffer holds). Both read a
+`Model` or a `kanemb.description.packing.PackedSystem`, so `kanemb check` runs them without kernels;
+kanemb.simulate.run re-exports them.
+
+>>> import kanemb as kb
+>>> from kanemb.description.packing import pack_system
+>>> s = kb.System("ball")
+>>> s.add_body(kb.Body("ball", mass=2.0, inertia=[0.1, 0.1, 0.1]))
+>>> s.add_joint(kb.Joint("free", type="free", parent="world", child="ball"))
+>>> [path for path, *_ in row_layout(pack_system(s))[0]][-2:]
+['/joints/free/q', '/joints/free/u']
+"""
+
+from __future__ import annotations
+
+import math
+
+from kanemb.description.errors import ModelError
+from kanemb.description.joint import COORD_UNITS
+from kanemb.description.system import SOLVER_TABLE
+from kanemb.forces.registry import FAMILIES
+
+BODY_SERIES = (
+    ("position", 3, "m"),
+    ("velocity", 3, "m/s"),
+    ("orientation", 4, "-"),
+    ("angular_velocity", 3, "rad/s"),
+    ("angular_velocity_body", 3, "rad/s"),
+    ("mass", 1, "kg"),
+)
+
+BODY_COLS = sum(w for _name, w, _unit in BODY_SERIES)
+"""Columns per body in a recorded row (17)."""
+
+
+def row_layout(model):
+    """[(path, first column, width, units)] for the rows that write_row produces for this model."""
+    out = []
+    c = 1
+    for b in model.body_names:
+        for name, w, unit in BODY_SERIES:
+            out.append((f"/bodies/{b}/{name}", c, w, unit))
+            c += w
+    assert c == 1 + BODY_COLS * len(model.body_names)
+    for jn, j in model.joint_info.items():
+        qu, uu = COORD_UNITS[j["type"]]
+        if j["nq"]:
+            out.append((f"/joints/{jn}/q", c + j["qadr"], j["nq"], qu))
+    for jn, j in model.joint_info.items():
+        qu, uu = COORD_UNITS[j["type"]]
+        if j["nu"]:
+            out.append((f"/joints/{jn}/u", c + model.nq + j["uadr"], j["nu"], uu))
+    c += model.nq + model.nu
+    for fam in FAMILIES:  # each output array, instance by instance (kanemb.simulate.sampling)
+        mine = [f for f in model.forces if f.family in fam.names]
+        for o in fam.outputs:
+            for f in mine:
+                col = c
+                for ch in o.channels:
+                    out.append((f"/forces/{f.name}/{ch.name}", col, ch.size, ch.unit))
+                    col += ch.size
+                c += o.width
+    return out, c
+
+
+#: Largest sample buffer of one integrator call [bytes].
+BUFFER_BYTES = 32 * 2**20
+
+
+def _precheck(model, settings, t_end, out_dt, method, ncol, buffer_bytes=BUFFER_BYTES):
+    """Settings whose consequences are known before the first step; raises ModelError (nothing run)."""
+    if not (math.isfinite(float(t_end)) and t_end >= 0):
+        raise ModelError(f"solver.t_end must be a finite number >= 0 [s] (got {t_end!r})")
+    if settings["max_steps"] >= 2**62:
+        raise ModelError(f"solver.max_steps must be below 2^62 (got {settings['max_steps']!r})")
+    rows_max = max(64, buffer_bytes // (8 * ncol))
+    step = settings["step"] if method == 1 else settings["max_step"]
+    if method == 1 and step / out_dt > rows_max // 4 - 3:
+        raise ModelError(
+            f"output.interval = {out_dt:g} s is {step / out_dt:.3g} times smaller than solver.step = "
+            f"{step:g} s; at most {rows_max // 4 - 3} samples per rk4 step can be recorded: "
+            "raise output.interval or lower solver.step"
+        )
+    limit = float(model.output.get("max_size", math.inf)) * 1e6
+    rows = float(t_end) / out_dt + 1.0
+    est = rows * 8.0 * (ncol + 4)
+    if est > limit:
+        msg = (
+            f"t_end / output.interval = {rows:.4g} samples of about {8 * (ncol + 4)} bytes each "
+            f"would record {est / 1e6:.4g} MB, more than output.max_size = {limit / 1e6:g} MB; "
+            "raise output.max_size (MB) or output.interval, or lower solver.t_end"
+        )
+        raise ModelError(msg)
+    return rows_max
+
+
+def check_settings(model, t_end=None, **overrides) -> None:
+    """Raise ModelError for solver and output settings that cannot work for this model (what
+    :func:`simulate` refuses before its first step; ``kanemb check`` reports it too)."""
+    settings = dict(model.solver)
+    settings.update({k: v for k, v in overrides.items() if v is not None})
+    settings = SOLVER_TABLE.resolve(settings, "solver")
+    method = 1 if settings["method"] == "rk4" else 0
+    _precheck(
+        model,
+        settings,
+        settings["t_end"] if t_end is None else t_end,
+        float(model.output["interval"]),
+        method,
+        row_layout(model)[1],
+    )
