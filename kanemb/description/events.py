@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import re
 
-from kanemb.description.errors import ModelError
+from kanemb.description.errors import ModelError, did_you_mean
 from kanemb.description.params import REQUIRED, Param, ParamTable
 
 EVENT_TABLE = ParamTable(
@@ -74,8 +74,6 @@ class Event:
                 )
             ((k, val),) = a.items()
             if k not in ACTIONS:
-                from kanemb.description.errors import did_you_mean
-
                 raise ModelError(
                     f"event '{name}': unknown action '{k}'{did_you_mean(k, ACTIONS)}; allowed: {', '.join(ACTIONS)}"
                 )

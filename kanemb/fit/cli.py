@@ -42,6 +42,8 @@ def _fmt(v, unit_scale=1.0) -> str:
     return "nan" if not math.isfinite(v) else f"{v / unit_scale:.6g}"
 
 
+# The subcommand's code is imported when it runs: `kanemb` builds every subcommand's arguments
+# (this module) on each call, and `kanemb check` must not load the fit or study stack.
 def fit_main(args) -> int:
     from kanemb.description.errors import ModelError
     from kanemb.fit.fitter import run_fit

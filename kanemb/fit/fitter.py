@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from kanemb.fit.problem import Problem, evaluate_task, simulate_plan
+from kanemb.study.runner import _worker_init
 
 
 class EvaluationFailed(RuntimeError):
@@ -58,8 +59,6 @@ class Evaluator:
         elif self.workers > 1:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
-
-            from kanemb.study.runner import _worker_init
 
             self.pool = ProcessPoolExecutor(
                 max_workers=self.workers,
@@ -173,7 +172,7 @@ def run_fit(
     """Fit the free parameters of `problem`; returns a FitResult with status 'converged',
     'not converged', 'rank deficient' or 'failed' (and `message` naming the parameters involved).
     Never raises for a failing fit: what was computed is in the result."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: scipy only when fitting
 
     opts = problem.options
     params = problem.params

@@ -80,7 +80,7 @@ def read_csv(path: str, display: str) -> dict[str, np.ndarray]:
 
 def read_hdf5(path: str, display: str, names) -> dict[str, np.ndarray]:
     """{dataset path: float array} for the requested dataset paths that exist (missing ones left out)."""
-    import h5py
+    import h5py  # lazy: h5py only where a file is read or written
 
     out = {}
     try:
@@ -107,7 +107,7 @@ def read_hdf5(path: str, display: str, names) -> dict[str, np.ndarray]:
 
 def hdf5_datasets(path: str) -> list[str]:
     """Every 1-D dataset path of an HDF5 file (for error messages)."""
-    import h5py
+    import h5py  # lazy: h5py only where a file is read or written
 
     found = []
     with h5py.File(path, "r") as f:

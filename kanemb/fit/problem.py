@@ -16,10 +16,12 @@ import re
 
 import numpy as np
 
+import kanemb
+from kanemb.description.body import BODY_TABLE
 from kanemb.description.errors import ModelError, SimulationError, did_you_mean
 from kanemb.fit.measurements import DataError, hdf5_datasets, read_csv, read_hdf5
 from kanemb.fit.spec import FitError, channel_spec, load_fit_document
-from kanemb.modelfile.units import UnitError, convert
+from kanemb.modelfile.units import UnitError, convert, parse_unit
 from kanemb.modelfile.yamlmarks import Problems
 
 _SET_MARK = re.compile(r"^--set:(\d+):\d+: (.*)$", re.S)
@@ -76,7 +78,6 @@ def model_overrides(plan, x) -> dict:
 
 
 def build_model(plan, x):
-    import kanemb
 
     return kanemb.load_model(plan["model"], overrides=model_overrides(plan, x))
 
@@ -102,7 +103,7 @@ def simulate_plan(plan, x, t_hint=None) -> dict:
         out["error"] = "the model is invalid at these values: " + "; ".join(str(m) for m in msgs)
         return out
     groups = plan["groups"]
-    t_model_end = float(model.system.solver.get("t_end", 0.0) or 0.0)
+    t_model_end = model.t_end
     margin = float(plan["t_margin"])
     aligned = any(g["align"] for g in groups)
     tmax = max(g["t_max"] for g in groups)
@@ -195,7 +196,6 @@ def prepare(path) -> Problem:
         "groups": [],
         "channels": [],
     }
-    import kanemb
 
     try:
         over = {k: v for k, v, _, _ in ovs}
@@ -229,13 +229,13 @@ def prepare(path) -> Problem:
             p["unit"] = spec_unit  # display unit (SI, scale 1)
     _raise(P)
     try:
-        short = model.simulate(t_end=min(1e-3, float(model.system.solver.get("t_end", 1.0))))
+        short = model.simulate(t_end=min(1e-3, model.t_end))
     except SimulationError as e:
         short = getattr(e, "result", None)
         if short is None:
             P.add(doc["doc"].mark, "model", f"the model does not run: {e}")
             raise FitError("\n".join(P.messages), errors=list(P.messages)) from None
-    events = [ev.name for ev in model.system.events]
+    events = model.event_names
     channels = []
     for m in doc["measurements"]:
         mp = f"measurements.{m['index']}"
@@ -388,14 +388,13 @@ def prepare(path) -> Problem:
 
 def _table_unit(model, key: str):
     """The SI unit of a forces.<name>.<param> or bodies.<name>.<param> key from its parameter table."""
-    from kanemb.description.body import BODY_TABLE
 
     k = key.split(".")
     if len(k) < 3:
         return None
     table = None
     if k[0] == "forces":
-        f = next((f for f in model.system.forces if f.name == k[1]), None)
+        f = model.force_by_name.get(k[1])
         table = getattr(f, "TABLE", None)
     elif k[0] == "bodies":
         table = BODY_TABLE
@@ -410,7 +409,6 @@ def _raise(P: Problems) -> None:
 
 
 def parse_dims(unit: str):
-    from kanemb.modelfile.units import parse_unit
 
     try:
         return parse_unit(unit).dims

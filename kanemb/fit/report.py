@@ -24,7 +24,7 @@ import numpy as np
 
 def read_fit(path) -> dict:
     """The contents of a fit file as plain arrays and attributes."""
-    import h5py
+    import h5py  # lazy: h5py only where a file is read or written
 
     with h5py.File(path, "r") as f:
         if f.attrs.get("kind") != "kanemb fit":
@@ -50,10 +50,10 @@ def _safe(name: str) -> str:
 
 def write_fit_report(path, out_dir) -> dict:
     """Write the plots and summary.md of fit file `path` into `out_dir`; returns {'summary', 'plots'}."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only for reports
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only for reports
 
     d = read_fit(path)
     os.makedirs(out_dir, exist_ok=True)

@@ -38,6 +38,8 @@ import math
 import os
 import re
 
+import yaml
+
 from kanemb.description.errors import ModelError, did_you_mean
 from kanemb.modelfile.expressions import ExprError, Scope, value_of
 from kanemb.modelfile.units import UnitError, parse_unit
@@ -205,7 +207,6 @@ def load_fit_document(path) -> dict:
                             f"an override must be 'key.path=value' (got {s!r})",
                         )
                         continue
-                    import yaml
 
                     k, v = s.split("=", 1)
                     try:

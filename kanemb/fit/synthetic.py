@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+import kanemb
 from kanemb.modelfile.units import parse_unit
 
 
@@ -27,7 +28,6 @@ def make_data(
     first firing of event `align` (or model time 0); seed: numpy default_rng seed of the noise.
     The time column is `time_column` [s]. Values are in each column's unit (converted from SI).
     """
-    import kanemb
 
     ov = dict(overrides)
     ov["output.interval"] = min(float(interval), 5e-4)  # fine samples, interpolated at the data times

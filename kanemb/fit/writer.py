@@ -23,12 +23,19 @@ import math
 import os
 
 import numpy as np
+import yaml
+
+import kanemb
+from kanemb import __version__
+from kanemb.fit.problem import model_overrides
+from kanemb.modelfile.loader import load_system
+from kanemb.modelfile.yamlmarks import MDict, MList, load_text
 
 FIT_KIND = "kanemb fit"
 
 
 def _s(a):
-    import h5py
+    import h5py  # lazy: h5py only where a file is read or written
 
     return np.array([str(x) for x in a], dtype=h5py.string_dtype())
 
@@ -37,9 +44,7 @@ def write_fit(path, problem, result, fitted_model: tuple[str, str] | None = None
     """Write `result` (kanemb.fit.run_fit) of `problem` to the HDF5 file `path`.
 
     fitted_model: (file written, its text), recorded in the root attributes."""
-    import h5py
-
-    from kanemb import __version__
+    import h5py  # lazy: h5py only where a file is read or written
 
     params = problem.params
     n = len(params)
@@ -129,7 +134,7 @@ def write_fit(path, problem, result, fitted_model: tuple[str, str] | None = None
 
 def is_fit_file(path) -> bool:
     """True if `path` is an HDF5 file written by `kanemb fit`."""
-    import h5py
+    import h5py  # lazy: h5py only where a file is read or written
 
     try:
         with h5py.File(path, "r") as f:
@@ -177,7 +182,6 @@ def _scalar_end(line: str, col: int) -> int:
 def _fmt(v) -> str:
     if isinstance(v, float):
         return repr(float(v))
-    import yaml
 
     return yaml.safe_dump(v, default_flow_style=True, width=10**6).strip().removesuffix("...").strip()
 
@@ -202,7 +206,6 @@ def edit_model_text(text: str, display: str, edits: list) -> tuple[str, list]:
     >>> left
     []
     """
-    from kanemb.modelfile.yamlmarks import MDict, MList, load_text
 
     lines = text.splitlines(keepends=True)
     failed = []
@@ -271,9 +274,6 @@ def fitted_model_text(problem, x, sigma=None, out_path=None) -> tuple[str, str]:
     The text is checked: it must load into the same resolved model as the original file with the
     overrides; otherwise the resolved model is returned instead.
     """
-    import kanemb
-    from kanemb.fit.problem import model_overrides
-    from kanemb.modelfile.loader import load_system
 
     src = problem.plan["model"]
     with open(src, encoding="utf-8") as fh:
@@ -331,7 +331,6 @@ def _rebase_includes(text: str, src: str, out_path) -> str:
         return m.group(1) + os.path.relpath(absf, os.path.dirname(os.path.abspath(out_path)))
 
     text = re.sub(r"^(#\s*yaml-language-server:\s*\$schema=)(\S+)", schema, text, count=1, flags=re.M)
-    from kanemb.modelfile.yamlmarks import MDict, MList, load_text
 
     doc = load_text(text, src)
     inc = doc.get("include") if isinstance(doc, MDict) else None

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kanemb.description.errors import ModelError
+from kanemb.description.errors import ModelError, did_you_mean
 from kanemb.description.params import ParamTable
 
 
@@ -67,8 +67,6 @@ class CompileContext:
         if body == "world":
             return -1
         if body not in self.body_link:
-            from kanemb.description.errors import did_you_mean
-
             raise ModelError(
                 f"{item}: unknown body '{body}'{did_you_mean(body, self.body_link)}; known: world, {', '.join(self.body_link)}"
             )
@@ -89,8 +87,6 @@ class CompileContext:
 
     def joint(self, name: str, item: str) -> dict:
         if name not in self.joint_info:
-            from kanemb.description.errors import did_you_mean
-
             raise ModelError(
                 f"{item}: unknown joint '{name}'{did_you_mean(name, self.joint_info)}; known: {', '.join(self.joint_info)}"
             )

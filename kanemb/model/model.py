@@ -37,8 +37,9 @@ if TYPE_CHECKING:
 
 class Model:
     """Compiled model. Attributes: nq, nu, x0, body_names (topological order), joint names, arrays;
-    events, forces, bodies, solver, output and gravity [m/s^2] (what the run reads, from the
-    description it came from, `system`; actions that change the system copy it)."""
+    events, event_names, forces, force_by_name, bodies, solver, t_end [s], output, gravity [m/s^2],
+    source_text and source_hash (what the simulate and fit layers read, from the description it
+    came from, `system`; actions that change the system take `copy_system()` and compile it)."""
 
     def __init__(self, system, arrays, order, body_link, joint_info, force_index, links, x0, python_loads=()):
         self.system = system
@@ -104,6 +105,36 @@ class Model:
     def gravity(self) -> np.ndarray:
         """Gravity vector [m/s^2], inertial."""
         return np.asarray(self.system.environment["gravity"], dtype=float)
+
+    @property
+    def t_end(self) -> float:
+        """End time of a run [s] (solver.t_end)."""
+        return float(self.system.solver["t_end"])
+
+    @property
+    def force_by_name(self) -> dict:
+        """Force descriptions by name."""
+        return {f.name: f for f in self.system.forces}
+
+    @property
+    def event_names(self) -> list[str]:
+        """Event names, in the order of the compiled event arrays."""
+        return [e.name for e in self.system.events]
+
+    @property
+    def source_text(self) -> str:
+        """The model file's text the description was loaded from ("" for a System built in Python)."""
+        return getattr(self.system, "source_text", "") or ""
+
+    @property
+    def source_hash(self) -> str:
+        """Hash of the model file and its includes ("" for a System built in Python)."""
+        return getattr(self.system, "source_hash", "") or ""
+
+    def copy_system(self):
+        """A copy of the description this Model was compiled from, to change and compile anew (event
+        actions do: the Model itself never changes)."""
+        return self.system.copy()
 
     # -- names and slices -------------------------------------------------------------------
     @property

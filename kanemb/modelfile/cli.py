@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import sys
 
+from kanemb.modelfile.loader import check_file
+from kanemb.modelfile.schema import schema_text
+
 
 def check_main(path, sets: list[str] | None = None) -> int:
     """Validate a model file; print every message to stderr. Returns 0 if valid, 2 otherwise."""
-    from kanemb.modelfile.loader import check_file
 
     try:
         msgs = check_file(path, list(sets or []))
@@ -22,7 +24,6 @@ def check_main(path, sets: list[str] | None = None) -> int:
 
 def schema_main() -> int:
     """Print the JSON Schema of model files to stdout."""
-    from kanemb.modelfile.schema import schema_text
 
     sys.stdout.write(schema_text())
     return 0

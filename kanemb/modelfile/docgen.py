@@ -9,6 +9,13 @@ from __future__ import annotations
 import os
 import sys
 
+from kanemb.description.body import BODY_TABLE
+from kanemb.description.events import EVENT_TABLE
+from kanemb.description.params import ParamTable
+from kanemb.description.system import ENVIRONMENT_TABLE, OUTPUT_TABLE, SOLVER_TABLE
+from kanemb.environment import ATMOSPHERE_TABLE, WIND_TABLE
+from kanemb.modelfile.validate import GUST_TABLE, JOINT_KEYS, force_classes, force_params
+
 DOC_PATH = os.path.join(
     os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "docs", "model-format.md"
 )
@@ -326,12 +333,6 @@ source file read (top file first, then includes in order) and the overrides.
 
 
 def tables_markdown() -> str:
-    from kanemb.description.body import BODY_TABLE
-    from kanemb.description.events import EVENT_TABLE
-    from kanemb.description.params import ParamTable
-    from kanemb.description.system import ENVIRONMENT_TABLE, OUTPUT_TABLE, SOLVER_TABLE
-    from kanemb.environment import ATMOSPHERE_TABLE, WIND_TABLE
-    from kanemb.modelfile.validate import GUST_TABLE, JOINT_KEYS, force_classes, force_params
 
     out = [
         "## Parameter tables",

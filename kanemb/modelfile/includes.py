@@ -26,8 +26,10 @@ import os
 import re
 
 from kanemb.description.errors import did_you_mean
-from kanemb.modelfile.expressions import CONSTANTS, FUNCTIONS, ExprError, Scope
-from kanemb.modelfile.yamlmarks import MDict, MList, Problems, plain
+from kanemb.modelfile.expressions import CONSTANTS, FUNCTIONS, ExprError, Scope, split_unit, value_of
+from kanemb.modelfile.units import UnitError, convert
+from kanemb.modelfile.validate import BAD, Normalizer, _short, _tname, item_params
+from kanemb.modelfile.yamlmarks import MDict, MList, Problems, deep_copy
 
 SECTIONS = ("bodies", "joints", "forces", "events")
 PREFIX_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
@@ -255,11 +257,6 @@ def param_kind(raw, names) -> str:
     return "number"
 
 
-def _short(v) -> str:
-    r = repr(plain(v))
-    return r if len(r) <= 60 else r[:57] + "..."
-
-
 _KIND_SHORT = {"text": "text", "list": "a list", "mapping": "a mapping", "bool": "a boolean"}
 _KIND_TEXT = {
     "number": "a number or an expression, optionally with a unit",
@@ -358,9 +355,6 @@ def substitute(doc: MDict, scope, P: Problems) -> None:
     Typed values are copied with their own marks (an include's value keeps the includer's line)
     and the scope they were written in; numeric parameters are substituted as SI numbers.
     """
-    from kanemb.modelfile.expressions import ExprError
-    from kanemb.modelfile.units import UnitError
-    from kanemb.modelfile.yamlmarks import deep_copy
 
     def drop(cont, key, optional) -> None:
         # a value already reported: an optional key falls back to its default (no second message)
@@ -406,8 +400,6 @@ def substitute(doc: MDict, scope, P: Problems) -> None:
                 )
                 drop(cont, key, optional)
 
-    from kanemb.modelfile.validate import item_params
-
     for sec, v in doc.items():
         if sec in _SKIP_SECTIONS or not isinstance(v, (MDict, MList)):
             continue
@@ -437,7 +429,6 @@ def _bare_use(v: str, p, scope) -> bool:
 def parameter_uses(doc) -> dict:
     """{parameter name: [(Param, key path)]}: every item parameter of doc whose whole value is a
     parameter (``$name``, or a bare name where the table takes a number)."""
-    from kanemb.modelfile.validate import item_params
 
     uses: dict = {}
     if not isinstance(doc, dict):
@@ -474,9 +465,6 @@ def include_values(ip: MDict, ipath: str, f: str, peek, scope, P: Problems):
     kind); names maps a name of the included file to a name of the including model. Every problem
     is reported at the include's line in the including file.
     """
-    from kanemb.modelfile.expressions import ExprError, split_unit, value_of
-    from kanemb.modelfile.units import UnitError, convert
-    from kanemb.modelfile.validate import BAD, Normalizer, _short, _tname
 
     sub_params = peek.get("parameters") if isinstance(peek, dict) else None
     if not isinstance(sub_params, dict):

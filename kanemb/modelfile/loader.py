@@ -19,15 +19,24 @@ import re
 
 import yaml
 
+import kanemb as kb
 from kanemb.description.errors import ModelError, did_you_mean
 from kanemb.description.packing import pack_system, parse_signal
 from kanemb.description.recording import check_settings
+from kanemb.forces.python_force import defer_function
 from kanemb.modelfile import includes
 from kanemb.modelfile import overrides as ovmod
 from kanemb.modelfile.expressions import DependencyError, ExprError, Scope
 from kanemb.modelfile.templates import apply_templates
 from kanemb.modelfile.units import UnitError
-from kanemb.modelfile.validate import INCLUDED_KEYS, TOP_KEYS, Normalizer, _short
+from kanemb.modelfile.validate import (
+    INCLUDED_KEYS,
+    SIMPLE_TABLES,
+    TOP_KEYS,
+    Normalizer,
+    _short,
+    force_classes,
+)
 from kanemb.modelfile.yamlmarks import Mark, MDict, MList, Problems, load_file, plain, set_scope, unshare
 
 MAX_INCLUDE_DEPTH = 20
@@ -335,8 +344,6 @@ def _add_model_error(P: Problems, e: ModelError, doc, infos):
 
 def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = False):
     """Normalize (layer 1), then build the System (layer 2). Returns (system, normalized dict)."""
-    import kanemb as kb
-    from kanemb.modelfile.validate import force_classes
 
     N = Normalizer(P)
     norm: dict = {"name": doc.get("name", name_default) if isinstance(doc.get("name"), str) else name_default}
@@ -363,8 +370,6 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
     if env:
         norm["environment"] = env
     for sec in ("solver", "output"):
-        from kanemb.modelfile.validate import SIMPLE_TABLES
-
         if doc.get(sec) is not None:
             v = N.table(SIMPLE_TABLES[sec].params, doc[sec], sec, sec)
             if v:
@@ -404,8 +409,6 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
         v = dict(v)
         cls = classes[v.pop("type")]
         if cls.family == "python_force" and isinstance(v.get("function"), str) and not allow_python:
-            from kanemb.forces.python_force import defer_function
-
             try:  # never imported here: importing a module runs its code
                 v["function"] = defer_function(v["function"], f"python_force '{n}'")
             except ModelError as e:

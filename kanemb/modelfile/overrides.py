@@ -16,6 +16,7 @@ import re
 import yaml
 
 from kanemb.description.errors import ModelError, did_you_mean
+from kanemb.modelfile.validate import SIMPLE_TABLES, TOP_KEYS, item_params
 from kanemb.modelfile.yamlmarks import MAX_DEPTH, Mark, MDict, MList, Problems, check_tree, unshare
 
 #: Longest --set value [characters].
@@ -133,7 +134,6 @@ def _descend(cont, key, mark, path, P: Problems, allowed=None, what=""):
 
 def apply(doc: MDict, ovs: list, P: Problems, which: str, scope) -> None:
     """Apply the overrides of one kind ('early': name/parameters, 'late': the rest) to doc in place."""
-    from kanemb.modelfile.validate import SIMPLE_TABLES, TOP_KEYS, item_params
 
     for keys, value, mark, text in ovs:
         early = keys[0] in EARLY

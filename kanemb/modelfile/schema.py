@@ -16,11 +16,14 @@ import json
 import os
 import sys
 
+import yaml
+
 from kanemb.description.body import BODY_TABLE
 from kanemb.description.events import ACTIONS, EVENT_TABLE
 from kanemb.description.params import Param
 from kanemb.description.system import ENVIRONMENT_TABLE, OUTPUT_TABLE, SOLVER_TABLE
 from kanemb.environment import ATMOSPHERE_TABLE, WIND_TABLE
+from kanemb.modelfile.validate import GUST_TABLE, JOINT_KEYS, TOP_KEYS, force_classes, force_params
 
 SCHEMA_PATH = os.path.join(
     os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "schema", "model.schema.json"
@@ -121,7 +124,6 @@ _ACTION_DOC = {
 
 
 def json_schema() -> dict:
-    from kanemb.modelfile.validate import GUST_TABLE, JOINT_KEYS, force_classes, force_params
 
     template_ref = {
         "type": "string",
@@ -356,9 +358,6 @@ MAX_SCAN = 5000
 def find_model_files(folder: str) -> list[str]:
     """YAML files under folder (relative POSIX paths) that are kanemb model files: a mapping whose
     sections are model sections, with bodies, joints, forces or include."""
-    import yaml
-
-    from kanemb.modelfile.validate import TOP_KEYS
 
     out, seen = [], 0
     for root, dirs, files in os.walk(folder):

@@ -28,6 +28,15 @@ import os
 import sys
 from importlib import resources
 
+import yaml
+
+from kanemb.description.errors import ModelError, did_you_mean
+from kanemb.modelfile.expressions import ExprError, quantity, value_of
+from kanemb.modelfile.loader import load_system
+from kanemb.modelfile.schema import modeline
+from kanemb.modelfile.units import UnitError, convert
+from kanemb.parachute.library import CANOPY_TYPES, canopy_defaults
+
 KINDS = ("drop", "reefed", "cluster", "dispersion")
 DEFAULTS = {
     "drop": {"type": "flat_circular", "D0": "28 ft"},
@@ -61,13 +70,11 @@ def _fill(text: str, values: dict) -> str:
 
 
 def _types() -> tuple:
-    from kanemb.parachute.library import CANOPY_TYPES
 
     return tuple(CANOPY_TYPES)
 
 
 def _check_type(t: str) -> str:
-    from kanemb.description.errors import did_you_mean
 
     if t not in _types():
         raise StarterError(
@@ -77,8 +84,6 @@ def _check_type(t: str) -> str:
 
 
 def _check_diameter(d: str) -> str:
-    from kanemb.modelfile.expressions import ExprError, quantity
-    from kanemb.modelfile.units import UnitError, convert
 
     try:
         v, unit = quantity(str(d), None)
@@ -110,7 +115,6 @@ def model_text(
     kind: str, name: str, out_dir: str, canopy_type: str | None = None, diameter=None, canopies: int = 3
 ) -> str:
     """Text of a starting model of `kind` (drop, reefed, cluster) named `name`, for a file in out_dir."""
-    from kanemb.modelfile.schema import modeline
 
     if kind not in DEFAULTS:
         raise StarterError(f"no model starter for {kind!r}; allowed: {', '.join(DEFAULTS)}")
@@ -138,9 +142,6 @@ def model_text(
         "PART": PART,
     }
     if kind == "reefed":
-        from kanemb.modelfile.expressions import value_of
-        from kanemb.parachute.library import canopy_defaults
-
         cd0 = canopy_defaults(values["TYPE"])["Cd0"]
         cds = cd0 * math.pi * value_of(values["D0"], None) ** 2 / 4
         values.update(
@@ -169,7 +170,6 @@ def model_text(
 
 def part_text(part_dir: str) -> str:
     """Text of the canopy-and-riser sub-model for a file in part_dir."""
-    from kanemb.modelfile.schema import modeline
 
     return _fill(_template("canopy_riser.yaml"), {"MODELINE": modeline(part_dir)})
 
@@ -180,9 +180,6 @@ def study_text(name: str, model_rel: str, model_path: str, runs: int = 20) -> st
     Dispersions are chosen from the model's own parameters (payload mass, deployment speed, diameter,
     wind) around their values; outputs from its bodies, risers, parachutes and events.
     """
-    import yaml
-
-    from kanemb.modelfile.loader import load_system
 
     system = load_system(model_path)
     resolved = yaml.safe_load(system.source_text) or {}
@@ -282,8 +279,6 @@ def new(
 ) -> list[str]:
     """Write the starting file(s) of `kind` for NAME; returns the paths written (the main file first)."""
     if kind not in KINDS:
-        from kanemb.description.errors import did_you_mean
-
         raise StarterError(f"unknown KIND {kind!r}{did_you_mean(kind, KINDS)}; allowed: {', '.join(KINDS)}")
     path, base = _target(name)
     out_dir = os.path.dirname(os.path.abspath(path))
@@ -307,7 +302,6 @@ def new(
             return [path, mpath]
         if not os.path.isfile(model):
             raise StarterError(f"--model {model}: no such file")
-        from kanemb.description.errors import ModelError
 
         try:
             rel = os.path.relpath(os.path.abspath(model), out_dir).replace(os.sep, "/")

@@ -23,6 +23,8 @@ import math
 import re
 from dataclasses import dataclass
 
+from kanemb.description.errors import did_you_mean
+
 DIM_NAMES = ("length", "mass", "time", "temperature", "angle")
 
 
@@ -120,7 +122,6 @@ def parse_unit(text: str) -> Unit:
             m = _TOKEN.match(tok)
             if not m or m.group(1) not in UNITS:
                 name = m.group(1) if m else tok
-                from kanemb.description.errors import did_you_mean
 
                 raise UnitError(
                     f"unknown unit '{name}'{did_you_mean(name, UNITS)}; known units: {', '.join(UNITS)}"

@@ -12,12 +12,14 @@ from __future__ import annotations
 import math
 import re
 
+from kanemb import forces
 from kanemb.description.body import BODY_TABLE
 from kanemb.description.environment_tables import ATMOSPHERE_TABLE, GUST_TABLE, WIND_TABLE
 from kanemb.description.errors import did_you_mean
 from kanemb.description.events import ACTIONS, EVENT_TABLE
 from kanemb.description.joint import INITIAL_BY_TYPE, JOINT_DOF, JOINT_TABLE, JOINT_TYPES
-from kanemb.description.params import REQUIRED, Param
+from kanemb.description.params import INVALID, REQUIRED, Param, _unit_text, check_failure
+from kanemb.description.rotations import quat_from_euler
 from kanemb.description.system import ENVIRONMENT_TABLE, OUTPUT_TABLE, SOLVER_TABLE
 from kanemb.modelfile.expressions import ExprError, quantity
 from kanemb.modelfile.units import UnitError, convert, parse_unit, target_units
@@ -43,12 +45,11 @@ NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 INITIAL_KEYS = ("position", "orientation", "velocity", "angular_velocity", "angular_velocity_axes", "q", "u")
 JOINT_KEYS = [p for p in JOINT_TABLE.params if p.name not in INITIAL_KEYS]
 EVENT_COND = re.compile(r"^\s*([A-Za-z_][\w\.\[\]\-]*)\s*(<=|>=|<|>)\s*(\S.*?)\s*$", re.S)
-BAD = object()
+BAD = INVALID  # a value the checker rejected (the problem is reported)
 
 
 def force_classes() -> dict:
     """FORCE_CLASSES looked up now (families registered later are found too)."""
-    from kanemb import forces
 
     return dict(forces.FORCE_CLASSES)
 
@@ -161,101 +162,15 @@ class Normalizer:
         return out
 
     def param(self, p: Param, v, cont, key, path, what):
-        """Check and convert one table parameter; returns BAD on error."""
-        mark = cont.vmark(key)
-        t, spec = p.type, p.unit
-        w = f"{what}: {p.name}"
-        if t == "float":
-            x = self.number(v, spec, cont, key, path, w)
-            if x is not BAD and math.isinf(x) and not p.allows_inf:
-                unit = f" [{spec}]" if spec and spec != "-" else ""
-                self.P.add(mark, path, f"{w} must be a finite number{unit} (got {_short(v)}, which is {x})")
-                return BAD
-        elif t == "int":
-            x = self.number(v, spec, cont, key, path, w)
-            if x is not BAD:
-                if not math.isfinite(x) or x != int(x):
-                    self.P.add(mark, path, f"{w} must be an integer (got {_short(v)})")
-                    return BAD
-                if abs(x) >= 2**62:
-                    self.P.add(mark, path, f"{w} must be an integer below 2^62 in size (got {_short(v)})")
-                    return BAD
-                x = int(x)
-        elif t == "bool":
-            if not isinstance(v, bool):
-                self.P.add(mark, path, f"{w} must be true or false (got {_tname(v)}: {_short(v)})")
-                return BAD
-            x = v
-        elif t == "str":
-            if not isinstance(v, str):
-                self.P.add(mark, path, f"{w} must be a string (got {_tname(v)}: {_short(v)})")
-                return BAD
-            x = v
-        elif t in ("vec3", "vec4"):
-            x = self.vector(v, 3 if t == "vec3" else 4, spec, cont, key, path, w)
-        elif t == "mat3":
-            if isinstance(v, list) and len(v) == 3 and all(isinstance(r, list) for r in v):
-                rows = [self.vector(r, 3, spec, v, i, f"{path}.{i}", f"{w}[{i}]") for i, r in enumerate(v)]
-                x = BAD if any(r is BAD for r in rows) else rows
-            elif isinstance(v, list) and len(v) == 3:
-                x = self.vector(v, 3, spec, cont, key, path, w)
-            else:
-                self.P.add(
-                    mark,
-                    path,
-                    f"{w} must be 3 principal values or a 3x3 matrix (list of 3 rows) [{spec}] (got {_short(v)})",
-                )
-                return BAD
-        elif t == "table":
-            if not isinstance(v, list) or len(v) < 2 or not all(isinstance(r, list) for r in v):
-                self.P.add(
-                    mark,
-                    path,
-                    f"{w} must be a table: a list of at least 2 rows of numbers [{spec}] (got {_short(v)})",
-                )
-                return BAD
-            ncol = len(v[0])
-            rows = []
-            for i, r in enumerate(v):
-                if len(r) != ncol:
-                    self.P.add(
-                        v.vmark(i), f"{path}.{i}", f"{w}: row {i} has {len(r)} values, row 0 has {ncol}"
-                    )
-                    return BAD
-                rows.append(self.vector(r, ncol, spec, v, i, f"{path}.{i}", f"{w}[{i}]"))
-            x = BAD if any(r is BAD for r in rows) else rows
-        elif t == "list":
-            if not isinstance(v, list):
-                self.P.add(mark, path, f"{w} must be a list (got {_tname(v)}: {_short(v)})")
-                return BAD
-            if (
-                target_units(spec)
-                and spec != "-"
-                or (spec == "-" and all(not isinstance(e, (dict, list)) for e in v))
-            ):
-                x = self.vector(v, None, spec, cont, key, path, w)
-            else:
-                x = plain(v)
-        elif t == "dict":
-            if not isinstance(v, dict):
-                self.P.add(mark, path, f"{w} must be a mapping (got {_tname(v)}: {_short(v)})")
-                return BAD
-            x = self.soft(v, path)
-        elif t == "any" and spec == "m":  # a point: a name or [x, y, z]
-            if isinstance(v, str):
-                x = v
-            elif isinstance(v, list):
-                x = self.vector(v, 3, "m", cont, key, path, w)
-            else:
-                self.P.add(
-                    mark, path, f"{w} must be a point name or [x, y, z] [m] (got {_tname(v)}: {_short(v)})"
-                )
-                return BAD
-        else:
-            x = plain(v)
+        """Check and convert one table parameter through its type (`p.kind.read`, the one
+        interpretation of each type, kanemb.description.params.PARAM_TYPES) and its check; returns
+        BAD on error."""
+        site = _Site(self, p, cont, key, path, f"{what}: {p.name}")
+        x = p.kind.read(p, v, site)
         if x is BAD:
             return BAD
         c = p.check
+        mark, w = site.mark, site.what
         if isinstance(c, tuple) and x not in c:
             self.P.add(
                 mark,
@@ -263,20 +178,10 @@ class Normalizer:
                 f"{w} must be one of {', '.join(map(str, c))} (got {_short(v)}){did_you_mean(str(x), c)}",
             )
             return BAD
-        if isinstance(x, (int, float)) and not isinstance(x, bool):
-            unit = f" [{spec}]" if spec and spec != "-" else ""
-            if c == "positive" and not x > 0:
-                self.P.add(mark, path, f"{w} must be > 0 (got {x:g}){unit}")
-                return BAD
-            if c == "nonnegative" and not x >= 0:
-                self.P.add(mark, path, f"{w} must be >= 0 (got {x:g}){unit}")
-                return BAD
-            if c == "unit_interval" and not 0 <= x <= 1:
-                self.P.add(mark, path, f"{w} must be in [0, 1] (got {x:g}){unit}")
-                return BAD
-            if c == "at_least_one" and not x >= 1:
-                self.P.add(mark, path, f"{w} must be >= 1 (got {x:g}){unit}")
-                return BAD
+        said = check_failure(p, x)
+        if said is not None:
+            self.P.add(mark, path, f"{w} must be {said} (got {x:g}){_unit_text(p.unit)}")
+            return BAD
         return x
 
     def soft(self, v, path: str = ""):
@@ -565,7 +470,6 @@ class Normalizer:
             ang = self.vector(e, 3, None, a, "euler", f"{path}.euler", f"{what}: attitude euler")
             if ang is BAD:
                 return BAD
-            from kanemb.description.rotations import quat_from_euler
 
             return [float(x) for x in quat_from_euler(ang, seq.upper(), unit)]
         self.P.add(
@@ -752,3 +656,46 @@ def _set_unit(key, doc_forces):
         if p.name == m.group(2) and p.type == "float" and p.unit and p.unit != "-":
             return p.unit
     return None
+
+
+class _Site:
+    """Where a parameter value is in the file, for its type's `read` (kanemb.description.params.ParamType):
+    numbers and vectors with units and expressions against the parameter's unit, problems reported
+    at the value's file:line:col and key path."""
+
+    def __init__(self, N: Normalizer, p: Param, cont, key, path: str, what: str):
+        self.N, self.p, self.cont, self.key, self.path, self.what = N, p, cont, key, path, what
+        self.mark = cont.vmark(key)
+
+    def fail(self, msg: str):
+        self.N.P.add(self.mark, self.path, msg)
+        return BAD
+
+    def number(self, v):
+        return self.N.number(v, self.p.unit, self.cont, self.key, self.path, self.what)
+
+    def vector(self, v, n):
+        return self.N.vector(v, n, self.p.unit, self.cont, self.key, self.path, self.what)
+
+    def rows(self, v, n):
+        """Rows of numbers: n values each (None: as many as row 0)."""
+        ncol = len(v[0]) if n is None else n
+        rows = []
+        for i, r in enumerate(v):
+            if n is None and len(r) != ncol:
+                self.N.P.add(
+                    v.vmark(i),
+                    f"{self.path}.{i}",
+                    f"{self.what}: row {i} has {len(r)} values, row 0 has {ncol}",
+                )
+                return BAD
+            rows.append(self.N.vector(r, ncol, self.p.unit, v, i, f"{self.path}.{i}", f"{self.what}[{i}]"))
+        return BAD if any(r is BAD for r in rows) else rows
+
+    def soft(self, v):
+        return self.N.soft(v, self.path)
+
+    plain = staticmethod(plain)
+    tname = staticmethod(_tname)
+    short = staticmethod(_short)
+    has_units = staticmethod(target_units)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 
+from kanemb.description.errors import did_you_mean
 from kanemb.parachute.library import (
     AM_AXIAL,
     AM_NORMAL,
@@ -38,7 +39,6 @@ def add_canopies_arguments(p) -> None:
 
 def canopies_main(types=None, estimates: bool = False, out=None) -> int:
     """Print the library (all types, or `types`) to `out` (stdout). Exit code 0, or 2 for an unknown type."""
-    from kanemb.description.errors import did_you_mean
 
     out = out or sys.stdout
     types = list(types or CANOPY_TYPES)

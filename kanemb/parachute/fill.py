@@ -12,6 +12,7 @@ from kanemb.kernels.rhs import evaluate
 from kanemb.parachute.cluster import lag_crowding
 from kanemb.parachute.description import PC
 from kanemb.parachute.library import canopy_defaults
+from kanemb.simulate.actions import _value
 
 
 def _canopies(model):
@@ -111,9 +112,8 @@ def record_fill_values(model, t: float, x):
     due = [d for d in _due(model) if d[0] <= t + 1e-9]
     if not due:
         return model, []
-    from kanemb.simulate.actions import _value
 
-    system = model.system.copy()
+    system = model.copy_system()
     forces = {f.name: f for f in system.forces}
     kf = _fill_crowding(model)
     done = []

@@ -29,6 +29,9 @@ import math
 
 import numpy as np
 
+from kanemb.parachute.description import resolve_row
+from kanemb.parachute.prps import prps_system
+
 __all__ = [
     "mass_ratio",
     "ballistic_parameter",
@@ -69,7 +72,6 @@ def opening_system(
     moving at v_ls [m/s] with the riser at its natural length, the canopy (nominal diameter D0 [m]) at
     line stretch at t = 0 and starting its fill there; output every dt [s]. Extra keyword arguments go to
     the parachute force (e.g. overinflation, apparent_mass)."""
-    from kanemb.parachute.prps import prps_system
 
     kw = dict(canopy_type=canopy_type, t_line_stretch=0.0, v_line_stretch=v_ls)
     kw.update(canopy)
@@ -92,7 +94,6 @@ def opening_load_factor(canopy_type: str, payload_mass: float = 1.0e6, t_end: fl
     opening_system (same keyword arguments), and Knacke's mass ratio R_m of the case.
 
     Returns (X, R_m). t_end [s] defaults to three filling times."""
-    from kanemb.parachute.description import resolve_row
 
     s = opening_system(canopy_type, payload_mass=payload_mass, **kw)
     main = next(f for f in s.forces if f.family == "parachute")

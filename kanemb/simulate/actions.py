@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from kanemb.description.errors import ModelError
+from kanemb.description.errors import ModelError, did_you_mean
 from kanemb.description.joint import Joint
+from kanemb.description.packing import parse_signal
+from kanemb.kernels.rhs import evaluate
 from kanemb.kernels.rotation import matrix_to_quat
+from kanemb.simulate.sampling import signal_value
 
 
 def apply_actions(model, ev, t, x, locked, active, sink):
@@ -26,11 +29,11 @@ def apply_actions(model, ev, t, x, locked, active, sink):
             if kind == "lock":
                 x[us] = 0.0
         elif kind == "set":
-            system = system or model.system.copy()
+            system = system or model.copy_system()
             for key, v in val.items():
                 _set_parameter(system, model, key, v, t, x, ev.name)
         elif kind == "release":
-            system = system or model.system.copy()
+            system = system or model.copy_system()
             child = _child_of(model, str(val), ev.name)
             released[child] = _free_state(model, x, child)
             system.joints = [j for j in system.joints if j.child != child]
@@ -48,7 +51,7 @@ def apply_actions(model, ev, t, x, locked, active, sink):
                 )
             )
         elif kind == "remove":
-            system = system or model.system.copy()
+            system = system or model.copy_system()
             _remove_subtree(system, str(val), ev.name)
     if system is None:
         return model, x, locked, active, stop
@@ -135,13 +138,9 @@ def _set_parameter(system, model, key, value, t, x, evname):
     _, fname, pname = parts
     forces = {f.name: f for f in system.forces}
     if fname not in forces:
-        from kanemb.description.errors import did_you_mean
-
         raise ModelError(f"event '{evname}': set: unknown force '{fname}'{did_you_mean(fname, forces)}")
     f = forces[fname]
     if pname not in f.TABLE.names():
-        from kanemb.description.errors import did_you_mean
-
         raise ModelError(
             f"event '{evname}': set: force '{fname}' has no parameter '{pname}'{did_you_mean(pname, f.TABLE.names())}"
         )
@@ -159,10 +158,6 @@ def _value(model, value, t, x, evname):
     if value == "time":
         return float(t)
     if isinstance(value, str):
-        from kanemb.kernels.rhs import evaluate
-        from kanemb.model.compile import parse_signal
-        from kanemb.simulate.sampling import signal_value
-
         try:
             kind, a, b, c = parse_signal(
                 value, model.body_link, model.joint_info, model.force_index, model.nq

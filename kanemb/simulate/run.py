@@ -22,8 +22,15 @@ from kanemb.description.recording import (  # noqa: F401  (re-exported)
     check_settings,
     row_layout,
 )
+from kanemb.description.system import SOLVER_TABLE
+from kanemb.environment import env_along
+from kanemb.forces.python_force import check_allowed
+from kanemb.kernels.rhs import evaluate
 from kanemb.parachute.fill import next_fill_record, record_fill_values
+from kanemb.simulate import derived
 from kanemb.simulate import integrators as I
+from kanemb.simulate.actions import apply_actions
+from kanemb.simulate.sampling import write_row
 
 _STATUS_TEXT = {
     I.STEP_TOO_SMALL: "step size fell below min_step",
@@ -38,7 +45,6 @@ ENVIRONMENT_SERIES = (("/environment/wind", (3,), "m/s"), ("/environment/density
 
 def environment_series(model, time, data) -> dict:
     """Wind and density at the first body's CM for each sample (the viewer's wind arrow)."""
-    from kanemb.environment import env_along
 
     pos = data[f"/bodies/{model.body_names[0]}/position"]
     n = len(time)
@@ -88,7 +94,6 @@ class _Sink:
         return 8 * (1 + sum(int(np.prod(t)) if t else 1 for t in self.shapes.values()))
 
     def declare(self, model, layout):
-        from kanemb.simulate import derived
 
         for path, tail, unit in list(derived.declare(model)) + list(ENVIRONMENT_SERIES):
             self._declare(path, tail, unit)
@@ -103,7 +108,6 @@ class _Sink:
             self._declare(path, tail, unit, attrs)
 
     def append(self, rows, layout, model):
-        from kanemb.simulate import derived
 
         n = rows.shape[0]
         if n == 0:
@@ -136,7 +140,7 @@ class _Sink:
             self.recorder.event(float(t), name, detail)
 
     def result(self, attrs, group_attrs):
-        from kanemb.results.reader import Results
+        from kanemb.results.reader import Results  # lazy: h5py loads only when a run records or returns
 
         t = np.concatenate(self.time) if self.time else np.zeros(0)
         series = {}
@@ -187,7 +191,6 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
     any reason, KeyboardInterrupt if it was interrupted; in both cases the file says so in its
     ``status`` attribute (``failed: <reason>``, ``interrupted``).
     """
-    from kanemb.description.system import SOLVER_TABLE
 
     settings = dict(model.solver)
     settings.update({k: v for k, v in overrides.items() if v is not None})
@@ -197,7 +200,6 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
     out_dt = float(model.output["interval"])
     method = 1 if settings["method"] == "rk4" else 0
     use_scipy = settings["method"].startswith("scipy-")
-    from kanemb.forces.python_force import check_allowed
 
     check_allowed(model.python_loads)
     if model.python_loads and not use_scipy:
@@ -211,12 +213,12 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
 
     attrs = {
         "model_name": model.name,
-        "model_text": getattr(model.system, "source_text", "") or "",
-        "source_hash": getattr(model.system, "source_hash", "") or "",
+        "model_text": model.source_text,
+        "source_hash": model.source_hash,
     }
     recorder = None
     if output is not None:
-        from kanemb.results.recorder import Recorder
+        from kanemb.results.recorder import Recorder  # lazy: h5py loads only when a run records or returns
 
         recorder = Recorder(
             str(output),
@@ -323,7 +325,9 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
             common = (x, t, t_stop, h, t_sample, buf, active, g0, g1, W, st)
             c0 = _time.perf_counter()
             if use_scipy:
-                from kanemb.simulate.scipy_path import scipy_segment
+                from kanemb.simulate.scipy_path import (
+                    scipy_segment,  # lazy: scipy loads only for the scipy methods
+                )
 
                 code, t, h, t_sample = scipy_segment(model, D, solver, settings["method"], *common)
             else:
@@ -397,7 +401,7 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
                 error = SimulationError(recorder.error)
     attrs.update(status=status, solver_stats=json.dumps(stats_total))
     if output is not None:
-        from kanemb.results.reader import open_results
+        from kanemb.results.reader import open_results  # lazy: h5py loads only when a run records or returns
 
         try:
             result = open_results(str(output))
@@ -453,8 +457,6 @@ def _one_line(e) -> str:
 
 def _final_row(model, x, t, sink, locked):
     """Record the state at a stop event so the last sample is the end state."""
-    from kanemb.kernels.rhs import evaluate
-    from kanemb.simulate.sampling import write_row
 
     layout, ncol = row_layout(model)
     D = model.make_data(locked)
@@ -468,7 +470,6 @@ def _final_row(model, x, t, sink, locked):
 
 def _fire(model, i, t, x, locked, active, sink):
     """Apply event i's actions at (t, x); returns (model, x, locked, active, stop)."""
-    from kanemb.simulate.actions import apply_actions
 
     ev = model.events[i]
     if not ev.repeat:

@@ -18,6 +18,10 @@ import os
 import tempfile
 import time
 
+from kanemb.study.runner import Progress, run_study
+from kanemb.study.spec import Study
+from kanemb.study.store import read_study
+
 
 def bench_study_definition(
     runs: int = 40, seed: int = 1, altitude: float = 100.0, factory: str = "kanemb.study.demo:prps"
@@ -65,9 +69,6 @@ def measure_throughput(
     first finished run), steady_runs_per_s (after the first run), runs_per_s (runs / wall_s),
     per_run_s (mean wall time of one run inside its worker), failed}.
     """
-    from kanemb.study.runner import Progress, run_study
-    from kanemb.study.spec import Study
-    from kanemb.study.store import read_study
 
     study = Study.from_dict(bench_study_definition(runs=runs, altitude=altitude))
     tmpdir = None

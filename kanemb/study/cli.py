@@ -47,6 +47,8 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress line")
 
 
+# The subcommand's code is imported when it runs: `kanemb` builds every subcommand's arguments
+# (this module) on each call, and `kanemb check` must not load the fit or study stack.
 def sweep_main(args) -> int:
     import os
 

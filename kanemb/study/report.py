@@ -20,6 +20,7 @@ import re
 
 import numpy as np
 
+from kanemb.study.spec import StudyError
 from kanemb.study.store import read_study
 
 SIGMA_LEVELS = (1, 2, 3)
@@ -114,10 +115,10 @@ def write_report(results, outdir="report", landing: str | None = None) -> dict:
 
     Returns {"summary": path, "plots": [paths], "stats": {column: stats}, "landing": footprint or None}.
     """
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only for reports
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only for reports
 
     T = read_study(results)
     os.makedirs(outdir, exist_ok=True)
@@ -134,8 +135,6 @@ def write_report(results, outdir="report", landing: str | None = None) -> dict:
             land_outs.append(T.output_of[c])
     if landing is not None:
         if landing not in land_outs:
-            from kanemb.study.spec import StudyError
-
             raise StudyError(
                 f"no landing output {landing!r} in {T.path}; landing outputs: {land_outs or 'none'}"
             )
@@ -301,7 +300,7 @@ def write_report(results, outdir="report", landing: str | None = None) -> dict:
         [k for k, a in T.inputs.items() if a.dtype != object and np.nanstd(a[ok]) > 0] if n_ok > 2 else []
     )
     if num_inputs and n_ok >= 5:
-        from scipy.stats import spearmanr
+        from scipy.stats import spearmanr  # lazy: scipy only for the correlations
 
         rows = []
         for c in cols:

@@ -28,6 +28,7 @@ import sys
 import time
 import traceback
 
+import kanemb
 from kanemb.description.errors import ModelError, SimulationError
 from kanemb.study.spec import Study, StudyError
 from kanemb.study.store import StudyStore
@@ -61,8 +62,6 @@ def build_model(study: Study, inputs: dict):
     if kind == "factory":
         model = resolve_factory(src)(params)
     else:
-        import kanemb
-
         model = kanemb.load_model(src, overrides=params)
     if not hasattr(model, "simulate"):
         raise StudyError(f"model source {src!r} returned {type(model).__name__}, not a kanemb Model")
@@ -323,7 +322,7 @@ def _worker_init(parent_pid: int | None = None):
     load from the warm cache)."""
     if parent_pid is not None:
         die_with_parent(parent_pid)
-    import kanemb.simulate.run  # noqa: F401
+    import kanemb.simulate.run  # noqa: F401  (deliberate: warm the numba stack in the worker at start)
 
 
 def die_with_parent(parent_pid: int, poll: float = 0.5) -> None:

@@ -49,6 +49,7 @@ import re
 import zlib
 
 import numpy as np
+import yaml
 
 from kanemb.description.errors import ModelError, did_you_mean
 
@@ -181,7 +182,7 @@ def _truncated_normal(u: float, mean: float, std: float, low: float, high: float
     """Inverse-CDF draw from N(mean, std^2) restricted to [low, high] (u uniform in [0, 1))."""
     if std == 0:
         return float(mean)
-    from scipy.special import ndtr, ndtri
+    from scipy.special import ndtr, ndtri  # lazy: scipy only for truncated normals
 
     a = ndtr((low - mean) / std)
     b = ndtr((high - mean) / std)
@@ -424,7 +425,6 @@ class Study:
 
     @classmethod
     def load(cls, path) -> Study:
-        import yaml
 
         path = os.fspath(path)
         try:
@@ -509,7 +509,6 @@ def _split_override(s: str):
     if not isinstance(s, str) or "=" not in s:
         raise StudyError(f"override must be 'key=value' (got {s!r})")
     k, v = s.split("=", 1)
-    import yaml
 
     return k.strip(), yaml.safe_load(v)
 
