@@ -10,10 +10,10 @@ import os
 import sys
 
 from kanemb.description.body import BODY_TABLE
+from kanemb.description.environment_tables import ATMOSPHERE_TABLE, WIND_TABLE
 from kanemb.description.events import EVENT_TABLE
 from kanemb.description.params import ParamTable
 from kanemb.description.system import ENVIRONMENT_TABLE, OUTPUT_TABLE, SOLVER_TABLE
-from kanemb.environment import ATMOSPHERE_TABLE, WIND_TABLE
 from kanemb.modelfile.validate import GUST_TABLE, JOINT_KEYS, force_classes, force_params
 
 DOC_PATH = os.path.join(

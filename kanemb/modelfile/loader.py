@@ -19,10 +19,13 @@ import re
 
 import yaml
 
-import kanemb as kb
+from kanemb.description.body import Body
 from kanemb.description.errors import ModelError, did_you_mean
+from kanemb.description.events import Event
+from kanemb.description.joint import Joint
 from kanemb.description.packing import pack_system, parse_signal
 from kanemb.description.recording import check_settings
+from kanemb.description.system import System
 from kanemb.forces.python_force import defer_function
 from kanemb.modelfile import includes
 from kanemb.modelfile import overrides as ovmod
@@ -377,7 +380,7 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
                 kw[sec] = v
     infos = _infos(doc)
     layer1 = len(P)
-    system = kb.System(norm["name"])
+    system = System(norm["name"])
     classes = force_classes()
 
     def attempt(fn, *a, **k):
@@ -402,9 +405,9 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
     for n, v in kw["bodies"].items():
         if n == "world":
             continue
-        add(system.add_body, kb.Body, n, v)
+        add(system.add_body, Body, n, v)
     for n, v in kw["joints"].items():
-        add(system.add_joint, kb.Joint, n, v)
+        add(system.add_joint, Joint, n, v)
     for n, v in kw["forces"].items():
         v = dict(v)
         cls = classes[v.pop("type")]
@@ -417,7 +420,7 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
                 continue
         add(system.add_force, cls, n, v)
     for n, v in kw["events"].items():
-        add(system.add_event, kb.Event, n, v)
+        add(system.add_event, Event, n, v)
     if env:
         attempt(system.set_environment, **env)
     if "solver" in kw:

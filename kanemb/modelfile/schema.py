@@ -19,10 +19,10 @@ import sys
 import yaml
 
 from kanemb.description.body import BODY_TABLE
+from kanemb.description.environment_tables import ATMOSPHERE_TABLE, WIND_TABLE
 from kanemb.description.events import ACTIONS, EVENT_TABLE
 from kanemb.description.params import Param
 from kanemb.description.system import ENVIRONMENT_TABLE, OUTPUT_TABLE, SOLVER_TABLE
-from kanemb.environment import ATMOSPHERE_TABLE, WIND_TABLE
 from kanemb.modelfile.validate import GUST_TABLE, JOINT_KEYS, TOP_KEYS, force_classes, force_params
 
 SCHEMA_PATH = os.path.join(
