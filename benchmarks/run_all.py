@@ -286,12 +286,14 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--no-peers", action="store_true")
     ap.add_argument(
-        "--only", default=None, help="comma list of sections: rhs,scaling,descent,cold,study,peers"
+        "--only", default=None, help="comma list of sections: rhs,scaling,descent,cold,check,study,peers"
     )
     ap.add_argument("-o", "--output", default=os.path.join(HERE, "results.json"))
     a = ap.parse_args(argv)
     reps = 60 if a.quick else 300
-    only = set(a.only.split(",")) if a.only else {"rhs", "scaling", "descent", "cold", "study", "peers"}
+    only = (
+        set(a.only.split(",")) if a.only else {"rhs", "scaling", "descent", "cold", "check", "study", "peers"}
+    )
     if a.no_peers or (a.quick and not a.only):
         only.discard("peers")
     res = {"machine": machine(), "targets": TARGETS}
@@ -313,6 +315,10 @@ def main(argv=None):
         if not os.path.exists(f):
             f = os.path.join(ROOT, "tests", "modelfile", "models", "drop.yaml")
         res["cold_start"] = cold_start(f)
+    if "check" in only:
+        from check_time import check_time
+
+        res["check"] = check_time(5 if a.quick else 15)
     if "study" in only:
         runs = a.study_runs or (100 if a.quick else 1000)
         res["study"] = study(runs, a.workers)
@@ -414,6 +420,10 @@ def print_table(res):
             TARGETS["cold_start_warm_cache_s"],
         )
         add("  python -c 'import kanemb, numba'", c.get("import_only_s", float("nan")), "s")
+    if "check" in res:
+        k = res["check"]
+        add(f"kanemb check {os.path.basename(k['model'])}, fresh process", k["check_s"], "s")
+        add("  python -c 'import numba' (not imported by the check)", k["import_numba_s"], "s")
     if "study" in res:
         s = res["study"]
         add(f"study {s['runs']} runs on {s['workers']} workers, wall", s["wall_s"], "s")

@@ -79,9 +79,16 @@ def _isa_table(dT: float) -> np.ndarray:
 
 
 def pack_environment(
-    gravity=(0.0, 0.0, -9.80665), atmosphere: dict | None = None, wind: dict | None = None
+    gravity=(0.0, 0.0, -9.80665),
+    atmosphere: dict | None = None,
+    wind: dict | None = None,
+    tabulate: bool = True,
 ) -> np.ndarray:
     """Pack gravity [m/s^2], atmosphere and wind (see ATMOSPHERE_TABLE, WIND_TABLE) into one float64 array.
+
+    tabulate=False (a model-file check, whose array is never evaluated) leaves out the table of the
+    standard day (offset_temperature 0, which cannot fail) and so does not import ambiance and
+    scipy; every error is still raised.
 
     >>> env = pack_environment(atmosphere={"model": "isa", "offset_temperature": 10.0})
     >>> round(float(env[_T_C]), 2)  # the sea-level slot; kanemb.environment.env_temperature reads the table
@@ -101,7 +108,9 @@ def pack_environment(
     head[_G : _G + 3] = g
     parts = [head]
     off = HEADER
-    if atm["model"] == "isa":
+    if atm["model"] == "isa" and not tabulate and float(atm["offset_temperature"]) == 0.0:
+        head[_ATM] = 1.0  # no rows: this array is for a check only
+    elif atm["model"] == "isa":
         rows = _isa_table(float(atm["offset_temperature"]))
         n = rows.shape[0]
         head[_ATM] = 1.0

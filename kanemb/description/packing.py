@@ -86,9 +86,11 @@ class PackedSystem:
         return self.system.output
 
 
-def pack_system(system) -> PackedSystem:
+def pack_system(system, tabulate: bool = True) -> PackedSystem:
     """System -> the packed arrays and the names that map them back (no numba); raises ModelError
-    naming the offending item. `kanemb.model.compile.compile_system` makes a Model of the result."""
+    naming the offending item. `kanemb.model.compile.compile_system` makes a Model of the result.
+    tabulate=False, for a check that never evaluates the arrays: the standard atmosphere is not
+    tabulated (see `pack_environment`); the errors are the same."""
     order = system.topology()
     bodies = system.bodies
     by_child: dict[str, list] = {}
@@ -205,7 +207,7 @@ def pack_system(system) -> PackedSystem:
     )
     env = system.environment
     try:
-        arr["env"] = pack_environment(env["gravity"], env["atmosphere"], env["wind"])
+        arr["env"] = pack_environment(env["gravity"], env["atmosphere"], env["wind"], tabulate)
     except ModelError:  # already names the item; ModelError is a ValueError, keep it from being re-wrapped
         raise
     except (KeyError, TypeError, ValueError) as e:

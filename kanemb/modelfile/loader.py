@@ -436,7 +436,7 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
         )
     if len(P) == 0:
         try:
-            model = pack_system(system)  # every error a compile finds, without the kernels
+            model = pack_system(system, tabulate=False)  # every error a compile finds, without kernels
         except ModelError as e:
             _add_model_error(P, e, doc, infos)
         else:

@@ -24,9 +24,12 @@ FILES = sorted(
     + glob.glob(os.path.join(REPO, "tests", "data", "**", "*.yaml"), recursive=True)
     + glob.glob(os.path.join(REPO, "tests", "modelfile", "models", "**", "*.yaml"), recursive=True)
 )
-#: modules a check must not load: numba, the kernels, the model and simulate layers
+#: modules a check must not load: numba, the kernels, the model and simulate layers, and the
+#: atmosphere library with scipy (the standard day's table is not needed to find errors)
 FORBIDDEN = (
     "numba",
+    "ambiance",
+    "scipy",
     "kanemb.kernels",
     "kanemb.environment",
     "kanemb.model",
@@ -71,7 +74,7 @@ def test_the_check_finds_what_a_full_compile_finds(fresh_check, monkeypatch):
     """The same messages when the loader compiles a Model (kernels loaded) instead of packing."""
     from kanemb.model.compile import compile_system
 
-    monkeypatch.setattr(loader, "pack_system", compile_system)
+    monkeypatch.setattr(loader, "pack_system", lambda system, tabulate=True: compile_system(system))
     for f in FILES:
         assert loader.check_file(f) == fresh_check["messages"][f], f
 
@@ -159,3 +162,14 @@ def test_a_named_check_reads_the_same_in_both():
     P = Problems()
     assert Normalizer(P).param(p, doc["v"], doc, "v", "bodies.b.mass", "body 'b'") is INVALID
     assert P.messages == ["m.yaml:1:4: bodies.b.mass: body 'b': mass must be > 0 (got -1){} [kg]".format("")]
+
+
+def test_an_impossible_atmosphere_is_still_reported_by_the_check(tmp_path):
+    """The check leaves out the standard day's table, not the check of an offset day."""
+    src = open(os.path.join(REPO, "tests", "modelfile", "models", "drop.yaml")).read()
+    f = tmp_path / "cold.yaml"
+    assert "atmosphere: {model: isa}" in src
+    f.write_text(src.replace("atmosphere: {model: isa}", "atmosphere: {model: isa, offset_temperature: -400}"))
+    msgs = loader.check_file(str(f))
+    assert any("offset_temperature -400.0 K gives a non-positive temperature" in m for m in msgs), msgs
+    assert all(m.startswith(str(f)) for m in msgs), msgs
