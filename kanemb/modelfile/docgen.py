@@ -337,7 +337,7 @@ def tables_markdown() -> str:
     out = [
         "## Parameter tables",
         "",
-        "Generated from the parameter tables (`kanemb.description`, `kanemb.forces`, `kanemb.environment`).",
+        "Generated from the parameter tables (`kanemb.description`, `kanemb.forces.descriptions`, `kanemb.parachute.description`).",
         "",
     ]
 
