@@ -161,7 +161,7 @@ def test_a_named_check_reads_the_same_in_both():
     doc = load_text("v: -1 kg\n", "m.yaml")
     P = Problems()
     assert Normalizer(P).param(p, doc["v"], doc, "v", "bodies.b.mass", "body 'b'") is INVALID
-    assert P.messages == ["m.yaml:1:4: bodies.b.mass: body 'b': mass must be > 0 (got -1){} [kg]".format("")]
+    assert P.messages == ["m.yaml:1:4: bodies.b.mass: body 'b': mass must be > 0 (got -1) [kg]"]
 
 
 def test_an_impossible_atmosphere_is_still_reported_by_the_check(tmp_path):
@@ -169,7 +169,9 @@ def test_an_impossible_atmosphere_is_still_reported_by_the_check(tmp_path):
     src = open(os.path.join(REPO, "tests", "modelfile", "models", "drop.yaml")).read()
     f = tmp_path / "cold.yaml"
     assert "atmosphere: {model: isa}" in src
-    f.write_text(src.replace("atmosphere: {model: isa}", "atmosphere: {model: isa, offset_temperature: -400}"))
+    f.write_text(
+        src.replace("atmosphere: {model: isa}", "atmosphere: {model: isa, offset_temperature: -400}")
+    )
     msgs = loader.check_file(str(f))
     assert any("offset_temperature -400.0 K gives a non-positive temperature" in m for m in msgs), msgs
     assert all(m.startswith(str(f)) for m in msgs), msgs

@@ -76,3 +76,38 @@ def test_importing_a_layer_loads_no_layer_above_it(layer):
     assert not above, f"importing the {layer} layer loaded {above}"
     numba_ok = "kernels" in MAY_IMPORT[layer]
     assert numba_ok or "numba" not in loaded, f"importing the {layer} layer loaded numba"
+
+
+def test_the_simulate_and_fit_layers_read_the_model_not_its_description():
+    """`model.system` is read in kanemb.model only; the others use the Model's named attributes."""
+    import re
+
+    from layers import ROOT, module_file
+
+    reach = re.compile(r"\bmodel\.system\b")
+    bad = []
+    for m in MODULES:
+        if layer_of(m) == "model":
+            continue
+        with open(module_file(m)) as f:
+            bad += [f"{m}:{i}" for i, line in enumerate(f, 1) if reach.search(line)]
+    assert os.path.isdir(ROOT) and not bad, bad
+
+
+def test_model_attributes_follow_the_description():
+    import kanemb as kb
+
+    s = kb.System("ball")
+    s.add_body(kb.Body("ball", mass=2.0, inertia=[0.1, 0.1, 0.1]))
+    s.add_joint(kb.Joint("free", type="free", parent="world", child="ball"))
+    s.add_force(kb.forces.Drag("d", body="ball", cds=0.5))
+    s.add_event(kb.Event("low", condition="bodies.ball.altitude <= -1", actions=[{"stop": "low"}]))
+    s.set_solver(t_end=3.5)
+    m = s.compile()
+    assert m.t_end == 3.5 and m.event_names == ["low"] and m.force_by_name["d"].params["cds"] == 0.5
+    assert m.source_text == "" and m.source_hash == ""
+    c = m.copy_system()
+    c.set_solver(t_end=1.0)
+    assert c is not s and m.t_end == 3.5
+    s.set_solver(t_end=2.0)  # settings changed after compiling still apply (the Model reads its description)
+    assert m.t_end == 2.0
