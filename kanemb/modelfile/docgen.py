@@ -319,9 +319,9 @@ errors with a did-you-mean suggestion. A dict `{"bodies.payload.mass": 1200}` wo
 
 1. Structure: unknown keys (with a did-you-mean suggestion), wrong types, missing required keys, bad units,
    bad expressions; all reported together.
-2. Semantics: the System is built and compiled (`kanemb.model.compile.compile_system`, which packs arrays and does
-   not compile the numerical kernels): unknown bodies, loops in the joint tree, non-positive-definite
-   inertia, unknown event signals... Each message is mapped back to the file, line and column of the item
+2. Semantics: the System is built and packed into the Model's arrays (`kanemb.description.packing.pack_system`,
+   which imports no numerical kernel): unknown bodies, loops in the joint tree, non-positive-definite
+   inertia, unknown event signals, settings a run would refuse... Each message is mapped back to the file, line and column of the item
    (and of the key it names).
 
 `load_system` raises `kanemb.ModelError` whose `.errors` lists all messages; `check_file` returns them.
