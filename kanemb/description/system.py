@@ -63,8 +63,13 @@ SOLVER_TABLE = ParamTable(
             "str",
             "dopri5",
             "",
-            "Integrator.",
-            check=("dopri5", "rk4", "scipy-RK45", "scipy-DOP853", "scipy-Radau", "scipy-LSODA"),
+            "Integrator. dopri5: Dormand-Prince 5(4), adaptive, explicit. rk4: classical Runge-Kutta, "
+            "fixed step. ros34pw2: Rosenbrock W-method of order 3(2), adaptive, linearly implicit and "
+            "L-stable (Rang & Angermann, BIT Numer. Math. 45 (2005) 761-787), with a finite-difference "
+            "Jacobian of the compiled right-hand side reused over up to 50 steps: for stiff models (a "
+            "stiff riser spring) whose explicit steps are held small by stability, not accuracy. "
+            "scipy-*: scipy's solve_ivp (reference, slower).",
+            check=("dopri5", "rk4", "ros34pw2", "scipy-RK45", "scipy-DOP853", "scipy-Radau", "scipy-LSODA"),
         ),
         Param("rtol", "float", 1e-8, "-", "Relative tolerance (adaptive methods).", check="positive"),
         Param("atol", "float", 1e-8, "-", "Absolute tolerance (adaptive methods).", check="positive"),

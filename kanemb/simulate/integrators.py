@@ -19,7 +19,11 @@ from collections import namedtuple
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.kinematics import normalize_quaternions
 from kanemb.kernels.rhs import evaluate, rhs
+from kanemb.simulate.jacobian import fd_jacobian, lu_factor, lu_solve
 from kanemb.simulate.sampling import signal_value, write_row
+
+#: solver.method names of the compiled integrators and their SolverSettings.method codes
+METHOD_CODES = {"dopri5": 0, "rk4": 1, "ros34pw2": 2}
 
 DONE, EVENT, BUFFER_FULL, STEP_TOO_SMALL, SINGULAR, MAX_STEPS, NONFINITE = 0, 1, 2, 3, 4, 5, 6
 
@@ -27,8 +31,8 @@ SolverSettings = namedtuple(
     "SolverSettings", "method rtol atol hmax hmin dt_sample reserve max_steps tol_event"
 )
 SolverSettings.__doc__ = """What a segment integrator is told, in one record (`solver_settings` builds it with
-stable types, so numba compiles the integrators once): method 0 = DOPRI5, 1 = RK4; rtol [-] and atol
-[state units] (DOPRI5); hmax, hmin [s] the step bounds (RK4 steps hmax); dt_sample [s] the output
+stable types, so numba compiles the integrators once): method 0 = DOPRI5, 1 = RK4, 2 = ROS34PW2
+(integrate_segment_rosw); rtol [-] and atol [state units] (adaptive methods); hmax, hmin [s] the step bounds (RK4 steps hmax); dt_sample [s] the output
 interval; reserve [rows] kept free in the sample buffer (the most samples one step can write);
 max_steps the step budget of the call; tol_event [s] the event-location tolerance."""
 
@@ -348,6 +352,259 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
         normalize_quaternions(M, x)
         for i in range(n):
             k1[i] = k7[i]  # FSAL: both methods evaluated f at the new state already
+        for i in range(ne):
+            g0[i] = g1[i]
+        t = t_new
+        h = h_new
+
+
+# ------------------------------------------------------------------ Rosenbrock W-method ROS34PW2
+# Rang & Angermann, "New Rosenbrock W-methods of order 3 for partial differential algebraic equations
+# of index 1", BIT Numerical Mathematics 45 (2005) 761-787, method ROS34PW2: 4 stages, order 3 with an
+# embedded method of order 2, L-stable, stiffly accurate, and a W-method: it keeps its order with any
+# approximation of the Jacobian, so one Jacobian serves many steps (and the time derivative of f is
+# not needed). Tableau in the form k_i = h f(x + sum_j a_ij k_j) + h J sum_j g_ij k_j,
+# x1 = x + sum_i b_i k_i, embedded x1^ = x + sum_i bh_i k_i.
+RW_GAMMA = 4.3586652150845900e-01
+_RW_A = (
+    (0.0, 0.0, 0.0, 0.0),
+    (8.7173304301691801e-01, 0.0, 0.0, 0.0),
+    (8.4457060015369423e-01, -1.1299064236484185e-01, 0.0, 0.0),
+    (0.0, 0.0, 1.0, 0.0),
+)
+_RW_G = (
+    (RW_GAMMA, 0.0, 0.0, 0.0),
+    (-8.7173304301691801e-01, RW_GAMMA, 0.0, 0.0),
+    (-9.0338057013044082e-01, 5.4180672388095326e-02, RW_GAMMA, 0.0),
+    (2.4212380706095346e-01, -1.2232505839045147e00, 5.4526025533510214e-01, RW_GAMMA),
+)
+_RW_B = (2.4212380706095346e-01, -1.2232505839045147e00, 1.5452602553351020e00, RW_GAMMA)
+_RW_BH = (3.7810903145819369e-01, -9.6042292212423178e-02, 0.5, 2.1793326075422950e-01)
+
+
+def _rw_transformed():
+    """Coefficients in the variables u_i = sum_j g_ij k_j (Hairer & Wanner, Solving ODEs II, IV.7):
+    (I/(h gamma) - J) u_i = f(t + c_i h, x + sum_j a_ij u_j) + sum_j (c_ij / h) u_j,
+    x1 = x + sum_i m_i u_i; returns (a, c, m, mh, stage abscissae) as tuples."""
+    s = 4
+    gi = [[0.0] * s for _ in range(s)]  # inverse of the lower triangular G, by forward substitution
+    for j in range(s):
+        gi[j][j] = 1.0 / _RW_G[j][j]
+        for i in range(j + 1, s):
+            gi[i][j] = -sum(_RW_G[i][k] * gi[k][j] for k in range(j, i)) / _RW_G[i][i]
+    a = tuple(tuple(sum(_RW_A[i][k] * gi[k][j] for k in range(s)) for j in range(s)) for i in range(s))
+    c = tuple(tuple(-gi[i][j] if j < i else 0.0 for j in range(s)) for i in range(s))
+    m = tuple(sum(_RW_B[k] * gi[k][j] for k in range(s)) for j in range(s))
+    mh = tuple(sum(_RW_BH[k] * gi[k][j] for k in range(s)) for j in range(s))
+    al = tuple(sum(_RW_A[i]) for i in range(s))
+    return a, c, m, mh, al
+
+
+(
+    (_, (RA21, _, _, _), (RA31, RA32, _, _), (RA41, RA42, RA43, _)),
+    (_, (RC21, _, _, _), (RC31, RC32, _, _), (RC41, RC42, RC43, _)),
+    (RM1, RM2, RM3, RM4),
+    (RMH1, RMH2, RMH3, RMH4),
+    (_, RAL2, RAL3, RAL4),
+) = _rw_transformed()
+RE1, RE2, RE3, RE4 = RM1 - RMH1, RM2 - RMH2, RM3 - RMH3, RM4 - RMH4
+#: Accepted steps one finite-difference Jacobian serves at most (it is also renewed after a step that
+#: was rejected with an older Jacobian, and at the start of every segment: after an event).
+JAC_MAX_AGE = 50
+RW_WORK_ROWS = 16  # rows of W before the Jacobian and its factorisation (see integrate_segment_rosw)
+
+
+def work_rows(method: int, n: int) -> int:
+    """Rows of the float work array W (columns: the state size n) that a segment integrator needs."""
+    return RW_WORK_ROWS + 2 * n + 2 if method == 2 else 14
+
+
+@kernel
+def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1, W, stats):
+    """integrate_segment's contract for the Rosenbrock W-method ROS34PW2 (S.method 2).
+
+    W: work array (RW_WORK_ROWS + 2 n + 2, n): stage vectors, dense output, then the Jacobian (n rows),
+    the factored iteration matrix I/(h gamma) - J (n rows), its pivots and the Jacobian's bookkeeping
+    (valid flag, age in steps, step size it was factored for), which a resumed call continues with.
+    The Jacobian is by forward differences of the compiled RHS (kanemb.simulate.jacobian), counted in
+    the evaluations. Dense output: the cubic Hermite interpolant through (x0, f0) and (x1, f1), third
+    order like the method. Events and samples as in integrate_segment. Returns (status, t, h, t_sample).
+    """
+    rtol, atol, hmax, hmin = S.rtol, S.atol, S.hmax, S.hmin
+    dt_sample, reserve, max_steps, tol_event = S.dt_sample, S.reserve, S.max_steps, S.tol_event
+    n = x.shape[0]
+    k1, u1, u2, u3, u4 = W[0], W[1], W[2], W[3], W[4]
+    xs, xn, fs, k7 = W[5], W[6], W[7], W[8]
+    rc = W[9:14]
+    J = W[RW_WORK_ROWS : RW_WORK_ROWS + n]
+    E = W[RW_WORK_ROWS + n : RW_WORK_ROWS + 2 * n]
+    piv = W[RW_WORK_ROWS + 2 * n]
+    book = W[RW_WORK_ROWS + 2 * n + 1]  # [Jacobian valid, age, h of E, E valid]
+    nrow = 0
+    stats[3] = 0
+    stats[4] = -1
+    ne = g0.shape[0]
+    if stats.shape[0] < 6 or stats[5] == 0:
+        if not rhs(t, x, M, D, k1):
+            return SINGULAR, t, h, t_sample
+        stats[2] += 1
+        if ne > 0:
+            event_values(M, D, t, x, g0)
+        book[0] = 0.0
+        book[3] = 0.0
+    while True:
+        if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
+            while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
+                evaluate(t, x, M, D)
+                write_row(M, D, t, x, buf[nrow])
+                nrow += 1
+                t_sample += dt_sample
+            stats[3] = nrow
+            return DONE, t, h, t_sample
+        if stats[0] >= max_steps:
+            stats[3] = nrow
+            return MAX_STEPS, t, h, t_sample
+        if nrow >= buf.shape[0] - reserve:
+            stats[3] = nrow
+            return BUFFER_FULL, t, h, t_sample
+        hh = min(h, t_end - t)
+        if book[0] == 0.0 or book[1] >= JAC_MAX_AGE:
+            nj = fd_jacobian(M, D, t, x, k1, J, xs, fs)
+            if nj < 0:
+                stats[3] = nrow
+                return SINGULAR, t, h, t_sample
+            stats[2] += nj
+            book[0] = 1.0
+            book[1] = 0.0
+            book[3] = 0.0
+        if book[3] == 0.0 or book[2] != hh:
+            # iteration matrix I/(h gamma) - J, factored
+            d = 1.0 / (hh * RW_GAMMA)
+            for i in range(n):
+                for j in range(n):
+                    E[i, j] = -J[i, j]
+                E[i, i] += d
+            book[2] = hh
+            book[3] = 1.0
+            if not lu_factor(E, piv):
+                book[3] = 0.0
+                stats[1] += 1
+                h = 0.5 * hh
+                if h < hmin:
+                    stats[3] = nrow
+                    return STEP_TOO_SMALL, t, h, t_sample
+                continue
+        ih = 1.0 / hh
+        # stages: one rhs call site (stages 2..4 and the end derivative)
+        ok = True
+        for i in range(n):
+            u1[i] = k1[i]
+        lu_solve(E, piv, u1)
+        for st in range(4):
+            if st == 0:
+                for i in range(n):
+                    xs[i] = x[i] + RA21 * u1[i]
+                tt = t + RAL2 * hh
+                src = xs
+            elif st == 1:
+                for i in range(n):
+                    xs[i] = x[i] + RA31 * u1[i] + RA32 * u2[i]
+                tt = t + RAL3 * hh
+                src = xs
+            elif st == 2:
+                for i in range(n):
+                    xs[i] = x[i] + RA41 * u1[i] + RA42 * u2[i] + RA43 * u3[i]
+                tt = t + RAL4 * hh
+                src = xs
+            else:
+                for i in range(n):
+                    xn[i] = x[i] + RM1 * u1[i] + RM2 * u2[i] + RM3 * u3[i] + RM4 * u4[i]
+                normalize_quaternions(M, xn)
+                tt = t + hh
+                src = xn
+            if ok:
+                ok = rhs(tt, src, M, D, fs)
+            if not ok:
+                break
+            if st == 0:
+                for i in range(n):
+                    u2[i] = fs[i] + ih * RC21 * u1[i]
+                lu_solve(E, piv, u2)
+            elif st == 1:
+                for i in range(n):
+                    u3[i] = fs[i] + ih * (RC31 * u1[i] + RC32 * u2[i])
+                lu_solve(E, piv, u3)
+            elif st == 2:
+                for i in range(n):
+                    u4[i] = fs[i] + ih * (RC41 * u1[i] + RC42 * u2[i] + RC43 * u3[i])
+                lu_solve(E, piv, u4)
+            else:
+                for i in range(n):
+                    k7[i] = fs[i]
+        stats[2] += 4
+        finite = ok
+        if finite:
+            for i in range(n):
+                if not math.isfinite(xn[i]) or not math.isfinite(k7[i]):
+                    finite = False
+        if finite:
+            s = 0.0
+            for i in range(n):
+                e = RE1 * u1[i] + RE2 * u2[i] + RE3 * u3[i] + RE4 * u4[i]
+                sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
+                s += (e / sc) ** 2
+            err = math.sqrt(s / n)
+        else:
+            err = 1e10
+        if not (err <= 1.0):
+            stats[1] += 1
+            h = hh * max(0.1, 0.9 * err ** (-1.0 / 3.0)) if err < 1e9 else hh * 0.1
+            if book[1] > 0.0:
+                book[0] = 0.0  # a Jacobian from an earlier state: renew it before the retry
+            if h < hmin:
+                stats[3] = nrow
+                return STEP_TOO_SMALL if finite else NONFINITE, t, h, t_sample
+            continue
+        fac = 6.0 if err == 0.0 else min(6.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
+        h_new = min(hmax, hh * fac)
+        if 0.9 <= h_new / hh <= 1.2:
+            h_new = hh  # keep the factored matrix (a W-method needs no exact Jacobian)
+        for i in range(n):
+            rc[0, i] = x[i]
+            rc[1, i] = xn[i] - x[i]
+            rc[2, i] = hh * k1[i] - rc[1, i]
+            rc[3, i] = rc[1, i] - hh * k7[i] - rc[2, i]
+            rc[4, i] = 0.0
+        book[1] += 1.0
+        stats[0] += 1
+        t_new = t + hh
+        th_end = 1.0
+        fired = -1
+        if ne > 0:
+            for i in range(ne):
+                g1[i] = _event_g(M, D, i, t_new, xn)  # D holds the evaluation at (t_new, xn)
+            fired, th_end = _locate(M, D, rc, t, hh, ev_active, g0, g1, xs, tol_event)
+            if fired < 0:
+                th_end = 1.0
+        t_stop = t + th_end * hh
+        while t_sample <= t_stop and nrow < buf.shape[0]:
+            th = (t_sample - t) / hh
+            dense(rc, th, xs)
+            evaluate(t_sample, xs, M, D)
+            write_row(M, D, t_sample, xs, buf[nrow])
+            nrow += 1
+            t_sample += dt_sample
+        if fired >= 0:
+            dense(rc, th_end, x)
+            normalize_quaternions(M, x)
+            stats[3] = nrow
+            stats[4] = fired
+            return EVENT, t_stop, h_new, t_sample
+        for i in range(n):
+            x[i] = xn[i]
+        normalize_quaternions(M, x)
+        for i in range(n):
+            k1[i] = k7[i]
         for i in range(ne):
             g0[i] = g1[i]
         t = t_new

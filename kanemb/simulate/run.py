@@ -198,7 +198,7 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
     if t_end is None:
         t_end = settings["t_end"]
     out_dt = float(model.output["interval"])
-    method = 1 if settings["method"] == "rk4" else 0
+    method = I.METHOD_CODES.get(settings["method"], 0)
     use_scipy = settings["method"].startswith("scipy-")
 
     check_allowed(model.python_loads)
@@ -299,14 +299,14 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
                 continue
             t_stop = min(float(t_end), next_fill_record(model, t))
             rows_max = max(64, BUFFER_BYTES // (8 * ncol))
-            hmax = settings["max_step"] if method == 0 else settings["step"]
-            if method == 0:
+            hmax = settings["step"] if method == 1 else settings["max_step"]
+            if method != 1:
                 # at most rows_max / 4 samples per step, so the buffer is bounded
                 hmax = min(hmax, out_dt * (rows_max // 4 - 3))
             reserve = int(hmax / out_dt) + 3
             if not resume:
                 buf = np.zeros((min(rows_max, max(512, 4 * reserve)), ncol))
-                W = np.zeros((14, model.nq + model.nu))
+                W = np.zeros((I.work_rows(method, model.nq + model.nu), model.nq + model.nu))
             st = np.zeros(6, dtype=np.int64)
             st[5] = 1 if resume else 0
             resume = False
@@ -331,7 +331,8 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
 
                 code, t, h, t_sample = scipy_segment(model, D, solver, settings["method"], *common)
             else:
-                code, t, h, t_sample = I.integrate_segment(M, D, solver, *common)
+                segment = I.integrate_segment_rosw if method == 2 else I.integrate_segment
+                code, t, h, t_sample = segment(M, D, solver, *common)
             dt_call = _time.perf_counter() - c0
             if st[0] > 0 and not use_scipy:
                 per = dt_call / float(st[0])
