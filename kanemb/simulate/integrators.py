@@ -411,21 +411,22 @@ RE1, RE2, RE3, RE4 = RM1 - RMH1, RM2 - RMH2, RM3 - RMH3, RM4 - RMH4
 #: Accepted steps one finite-difference Jacobian serves at most (it is also renewed after a step that
 #: was rejected with an older Jacobian, and at the start of every segment: after an event).
 JAC_MAX_AGE = 50
-RW_WORK_ROWS = 16  # rows of W before the Jacobian and its factorisation (see integrate_segment_rosw)
+RW_WORK_ROWS = 18  # rows of W before the Jacobian and its factorisation (see integrate_segment_rosw)
 
 
 def work_rows(method: int, n: int) -> int:
     """Rows of the float work array W (columns: the state size n) that a segment integrator needs."""
-    return RW_WORK_ROWS + 2 * n + 2 if method == 2 else 14
+    return RW_WORK_ROWS + 2 * n + 1 if method == 2 else 14
 
 
 @kernel
 def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1, W, stats):
     """integrate_segment's contract for the Rosenbrock W-method ROS34PW2 (S.method 2).
 
-    W: work array (RW_WORK_ROWS + 2 n + 2, n): stage vectors, dense output, then the Jacobian (n rows),
-    the factored iteration matrix I/(h gamma) - J (n rows), its pivots and the Jacobian's bookkeeping
-    (valid flag, age in steps, step size it was factored for), which a resumed call continues with.
+    W: work array (RW_WORK_ROWS + 2 n + 1, n): stage vectors, dense output, the bookkeeping in the
+    first column of rows 14-17 (Jacobian valid, its age in steps, the step size of the factored matrix,
+    factored matrix valid), then the Jacobian (n rows), the factored iteration matrix I/(h gamma) - J
+    (n rows) and its pivots; a resumed call continues with all of them.
     The Jacobian is by forward differences of the compiled RHS (kanemb.simulate.jacobian), counted in
     the evaluations. Dense output: the cubic Hermite interpolant through (x0, f0) and (x1, f1), third
     order like the method. Events and samples as in integrate_segment. Returns (status, t, h, t_sample).
@@ -439,7 +440,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
     J = W[RW_WORK_ROWS : RW_WORK_ROWS + n]
     E = W[RW_WORK_ROWS + n : RW_WORK_ROWS + 2 * n]
     piv = W[RW_WORK_ROWS + 2 * n]
-    book = W[RW_WORK_ROWS + 2 * n + 1]  # [Jacobian valid, age, h of E, E valid]
+    book = W[14:18, 0]  # [Jacobian valid, age, h of E, E valid]
     nrow = 0
     stats[3] = 0
     stats[4] = -1
