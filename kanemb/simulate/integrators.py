@@ -408,10 +408,10 @@ def _rw_transformed():
     (_, RAL2, RAL3, RAL4),
 ) = _rw_transformed()
 RE1, RE2, RE3, RE4 = RM1 - RMH1, RM2 - RMH2, RM3 - RMH3, RM4 - RMH4
-#: Accepted steps one finite-difference Jacobian serves at most (it is also renewed after a step that
-#: was rejected with an older Jacobian, and at the start of every segment: after an event).
+#: Accepted steps one finite-difference Jacobian serves at most (it is also renewed when a step is
+#: rejected twice in a row with an older Jacobian, and at the start of every segment: after an event).
 JAC_MAX_AGE = 50
-RW_WORK_ROWS = 18  # rows of W before the Jacobian and its factorisation (see integrate_segment_rosw)
+RW_WORK_ROWS = 19  # rows of W before the Jacobian and its factorisation (see integrate_segment_rosw)
 
 
 def work_rows(method: int, n: int) -> int:
@@ -424,8 +424,8 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
     """integrate_segment's contract for the Rosenbrock W-method ROS34PW2 (S.method 2).
 
     W: work array (RW_WORK_ROWS + 2 n + 1, n): stage vectors, dense output, the bookkeeping in the
-    first column of rows 14-17 (Jacobian valid, its age in steps, the step size of the factored matrix,
-    factored matrix valid), then the Jacobian (n rows), the factored iteration matrix I/(h gamma) - J
+    first column of rows 14-18 (Jacobian valid, its age in steps, the step size of the factored matrix,
+    factored matrix valid, rejections in a row), then the Jacobian (n rows), the factored iteration matrix I/(h gamma) - J
     (n rows) and its pivots; a resumed call continues with all of them.
     The Jacobian is by forward differences of the compiled RHS (kanemb.simulate.jacobian), counted in
     the evaluations. Dense output: the cubic Hermite interpolant through (x0, f0) and (x1, f1), third
@@ -440,7 +440,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
     J = W[RW_WORK_ROWS : RW_WORK_ROWS + n]
     E = W[RW_WORK_ROWS + n : RW_WORK_ROWS + 2 * n]
     piv = W[RW_WORK_ROWS + 2 * n]
-    book = W[14:18, 0]  # [Jacobian valid, age, h of E, E valid]
+    book = W[14:19, 0]  # [Jacobian valid, age, h of E, E valid, rejections in a row]
     nrow = 0
     stats[3] = 0
     stats[4] = -1
@@ -453,6 +453,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
             event_values(M, D, t, x, g0)
         book[0] = 0.0
         book[3] = 0.0
+        book[4] = 0.0
     while True:
         if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
             while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
@@ -560,12 +561,14 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
         if not (err <= 1.0):
             stats[1] += 1
             h = hh * max(0.1, 0.9 * err ** (-1.0 / 3.0)) if err < 1e9 else hh * 0.1
-            if book[1] > 0.0:
-                book[0] = 0.0  # a Jacobian from an earlier state: renew it before the retry
+            book[4] += 1.0
+            if book[1] > 0.0 and (book[4] >= 2.0 or not finite):
+                book[0] = 0.0  # rejected twice with a Jacobian from an earlier state: renew it
             if h < hmin:
                 stats[3] = nrow
                 return STEP_TOO_SMALL if finite else NONFINITE, t, h, t_sample
             continue
+        book[4] = 0.0
         fac = 6.0 if err == 0.0 else min(6.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
         h_new = min(hmax, hh * fac)
         if 0.9 <= h_new / hh <= 1.2:
