@@ -286,13 +286,15 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--no-peers", action="store_true")
     ap.add_argument(
-        "--only", default=None, help="comma list of sections: rhs,scaling,descent,cold,check,study,peers"
+        "--only", default=None, help="comma list of sections: rhs,scaling,descent,cold,check,study,prps_study,peers"
     )
     ap.add_argument("-o", "--output", default=os.path.join(HERE, "results.json"))
     a = ap.parse_args(argv)
     reps = 60 if a.quick else 300
     only = (
-        set(a.only.split(",")) if a.only else {"rhs", "scaling", "descent", "cold", "check", "study", "peers"}
+        set(a.only.split(","))
+        if a.only
+        else {"rhs", "scaling", "descent", "cold", "check", "study", "prps_study", "peers"}
     )
     if a.no_peers or (a.quick and not a.only):
         only.discard("peers")
@@ -322,6 +324,10 @@ def main(argv=None):
     if "study" in only:
         runs = a.study_runs or (100 if a.quick else 1000)
         res["study"] = study(runs, a.workers)
+    if "prps_study" in only:
+        from prps_study import prps_study
+
+        res["prps_study"] = prps_study(runs=a.study_runs or (100 if a.quick else 1000), workers=a.workers)
     if "peers" in only:
         res["peers"] = peers(reps)
     res["machine"]["loadavg_end"] = os.getloadavg()
@@ -433,6 +439,23 @@ def print_table(res):
             "s",
             TARGETS["study_1000_s"],
         )
+    if "prps_study" in res:
+        ps = res["prps_study"]
+        for method, b in ps["breakdown"].items():
+            if not isinstance(b, dict) or "simulate_s" not in b:
+                continue
+            add(f"PRPS drop (example run 0), {method}: one run", b["simulate_s"], "s")
+            add(f"  of which the 0.02 s samples ({b['samples']})", b["samples_s"], "s")
+            add(f"  evaluations ({b['solver_stats']['steps']} steps)", b["solver_stats"]["evaluations"], "-")
+        sw = ps.get("sweep", {})
+        for method in ("dopri5", "ros34pw2"):
+            if method in sw:
+                add(
+                    f"PRPS example, {sw['runs']} runs on {sw['workers']} workers, {method}",
+                    sw[method]["wall_s"],
+                    "s",
+                    TARGETS["study_1000_s"] if sw["runs"] == 1000 else None,
+                )
     if "peers" in res:
         p = res["peers"]
         add("rigid 12-DoF: kanemb RHS, njit loop", p["kanemb"]["njit_us"], "us")

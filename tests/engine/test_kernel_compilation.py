@@ -26,6 +26,7 @@ HOT_PATH = [
     "kanemb.parachute.canopy",
     "kanemb.parachute.cluster",
     "kanemb.simulate.integrators",
+    "kanemb.simulate.jacobian",
     "kanemb.simulate.sampling",
 ]
 
