@@ -199,6 +199,43 @@ def breakdown(methods=("dopri5", "ros34pw2"), reps=5):
     return out
 
 
+def _drop_outputs(study, res):
+    return {o.name: o.evaluate(res) for o in study.outputs}
+
+
+def tolerances(methods=("dopri5", "ros34pw2"), tols=(1e-4, 1e-5, 1e-6, 1e-7), reps=3):
+    """Run 0 of the example at several tolerances per method: time, evaluations, and the largest
+    relative difference of each output from dopri5 at rtol = atol = 1e-10 (landing: in metres)."""
+    from kanemb.study import runner
+
+    study = _study()
+    model = runner.build_model(study, study.inputs(0))
+    ref = _drop_outputs(study, model.simulate(t_end=study.t_end, method="dopri5", rtol=1e-10, atol=1e-10))
+    out = []
+    for method in methods:
+        for tol in tols:
+            kw = dict(t_end=study.t_end, method=method, rtol=tol, atol=tol)
+            t, res = _tmin(lambda kw=kw: model.simulate(**kw), reps)
+            got = _drop_outputs(study, res)
+            err = {}
+            for name, cols in got.items():
+                for c, v in cols.items():
+                    a = ref[name][c]
+                    err[c] = abs(v - a) if name == "landing" else abs(v - a) / max(abs(a), 1e-12)
+            out.append(
+                {
+                    "method": method,
+                    "tol": tol,
+                    "simulate_s": t,
+                    "steps": res.solver_stats["steps"],
+                    "rejected": res.solver_stats["rejected"],
+                    "evaluations": res.solver_stats["evaluations"],
+                    "error": err,
+                }
+            )
+    return out
+
+
 def sweep(runs=1000, workers=2, methods=("dopri5", "ros34pw2")):
     """The example with `runs` runs on `workers` local workers, per method: wall time and outputs."""
     from kanemb.study.runner import Progress, run_study
@@ -250,7 +287,7 @@ def sweep(runs=1000, workers=2, methods=("dopri5", "ros34pw2")):
 
 def prps_study(runs=1000, workers=2, do_sweep=True, reps=5):
     """Both parts, as one section of benchmarks/run_all.py."""
-    res = {"breakdown": breakdown(reps=reps)}
+    res = {"breakdown": breakdown(reps=reps), "tolerances": tolerances()}
     if do_sweep:
         res["sweep"] = sweep(runs, workers)
     return res
