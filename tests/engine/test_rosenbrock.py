@@ -1,9 +1,10 @@
 """The Rosenbrock W-method `ros34pw2` (kanemb.simulate.integrators.integrate_segment_rosw).
 
 Oracles: a linear stiff spring-damper with the closed-form solution x = (1000 e^-t - e^-1000t) / 999
-(order of convergence 3 at steps 10-100 times the stiff time constant, where an explicit method is
+(order of convergence 3 at steps 6-50 times the stiff time constant, where an explicit method is
 unstable); a nonlinear stiff elastic pendulum against scipy's Radau (an independent implicit code) at
-tight tolerance; the closed-form checks of tests/engine/test_conservation.py (pendulum period,
+tight tolerance (order 3 at fixed steps with a Jacobian reused over many steps, convergence in the
+tolerance); the closed-form checks of tests/engine/test_conservation.py (pendulum period,
 torque-free precession, energy and momentum conservation, event location on the dense output) run
 with this method; the 12-DoF PRPS drop against dopri5 at tight tolerance; a run cut into many calls
 gives results identical to one call.
@@ -106,6 +107,21 @@ def elastic_pendulum():
     s.add_force(kb.forces.Gravity("gravity"))
     s.add_force(kb.forces.JointSpringDamper("spring", joint="slide", stiffness=2.0e5, damping=2.0e3))
     return s
+
+
+def test_third_order_on_a_nonlinear_stiff_problem_with_a_reused_jacobian():
+    m = elastic_pendulum().compile()
+    ref = m.simulate(t_end=1.0, method="scipy-Radau", rtol=1e-12, atol=1e-12, max_step=0.05)
+    x_ref = _state(ref, m)
+    errs, evals = [], []
+    for h in (0.02, 0.01, 0.005, 0.0025):  # h |lambda_max| = 20 .. 2.5
+        r = m.simulate(t_end=1.0, method="ros34pw2", rtol=1e3, atol=1e3, max_step=h)
+        errs.append(np.abs(_state(r, m) - x_ref).max())
+        evals.append(r.solver_stats["evaluations"] - 4 * r.solver_stats["steps"])
+    rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(rates > 2.8) and np.all(rates < 3.3), (errs, rates)
+    # the Jacobian (4 evaluations here) was made a few times, not at every step: a W-method's order
+    assert max(evals) <= 4 * 12, evals
 
 
 def test_nonlinear_stiff_problem_against_radau():
