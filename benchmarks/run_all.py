@@ -286,7 +286,9 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--no-peers", action="store_true")
     ap.add_argument(
-        "--only", default=None, help="comma list of sections: rhs,scaling,descent,cold,check,study,prps_study,peers"
+        "--only",
+        default=None,
+        help="comma list of sections: rhs,scaling,descent,cold,check,study,prps_study,peers",
     )
     ap.add_argument("-o", "--output", default=os.path.join(HERE, "results.json"))
     a = ap.parse_args(argv)
