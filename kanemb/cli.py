@@ -28,7 +28,13 @@ EXAMPLES = {
 }
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command-line parser; with `command`, the other commands' options that need heavy imports
+    (the viewer, studies, fits) are left out, which keeps a warm `kanemb run` start-up short."""
+
+    def wanted(*names):
+        return command is None or command in names
+
     p = argparse.ArgumentParser(
         prog="kanemb",
         description="Multibody dynamics by Kane's method: parachute-riser-payload systems and clusters.",
@@ -102,9 +108,10 @@ def _parser() -> argparse.ArgumentParser:
     add_canopies_arguments(cmd("canopies", "List the canopy library: values, units and their sources."))
 
     v = cmd("view", "Play results in the browser (viser).")
-    from kanemb.viewer.app import add_view_arguments
+    if wanted("view"):
+        from kanemb.viewer.app import add_view_arguments
 
-    add_view_arguments(v)
+        add_view_arguments(v)
 
     for name, help_ in (
         ("trim", "Find the steady-descent equilibrium of a model."),
@@ -115,18 +122,21 @@ def _parser() -> argparse.ArgumentParser:
         t.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
         t.add_argument("-o", "--output", default=None, help="HDF5 file for the trim state / modes")
 
-    try:
-        from kanemb.study.cli import add_report_arguments, add_sweep_arguments
+    sweep = cmd("sweep", "Run a dispersion or parameter study.")
+    report = cmd("report", "Plots and a Markdown summary of a study or a fit.")
+    if wanted("sweep", "report"):
+        try:
+            from kanemb.study.cli import add_report_arguments, add_sweep_arguments
 
-        add_sweep_arguments(cmd("sweep", "Run a dispersion or parameter study."))
-        add_report_arguments(cmd("report", "Plots and a Markdown summary of a study or a fit."))
-    except ImportError:  # pragma: no cover - the study package is optional at import time
-        pass
-    from kanemb.fit.cli import add_fit_arguments
+            add_sweep_arguments(sweep)
+            add_report_arguments(report)
+        except ImportError:  # pragma: no cover - the study package is optional at import time
+            pass
+    fit = cmd("fit", "Fit model parameters to measured time histories (flight-test reconstruction).")
+    if wanted("fit"):
+        from kanemb.fit.cli import add_fit_arguments
 
-    add_fit_arguments(
-        cmd("fit", "Fit model parameters to measured time histories (flight-test reconstruction).")
-    )
+        add_fit_arguments(fit)
     return p
 
 
@@ -155,6 +165,13 @@ class Progress:
         )
         self.stream.flush()
 
+    def compiling(self):
+        """Say why the line stands still: numba compiles kernels that its cache does not hold."""
+        from kanemb.kernels.jit import COMPILING
+
+        self.stream.write(f"\r[{'-' * 30}] {COMPILING} ...".ljust(90))
+        self.stream.flush()
+
     def close(self):
         self.stream.write("\n")
 
@@ -168,6 +185,14 @@ def _on_sigterm(signum, frame):
 
 
 def cmd_run(args) -> int:
+    from kanemb.kernels.jit import notify_compile
+
+    prog = None if args.quiet else Progress()
+    with notify_compile(prog.compiling if prog else lambda: None):
+        return _run(args, prog)
+
+
+def _run(args, prog) -> int:
     import signal
 
     import kanemb
@@ -198,8 +223,6 @@ def cmd_run(args) -> int:
             file=sys.stderr,
         )
         return 2
-    prog = None if args.quiet else Progress()
-
     old_term = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         res = model.simulate(t_end=args.t_end, output=args.output, progress=prog, overwrite=args.overwrite)
@@ -368,7 +391,9 @@ def cmd_fit(args) -> int:
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    first = next((a for a in argv if not a.startswith("-")), None)
+    args = _parser(first if first in EXAMPLES else None).parse_args(argv)
     handler = globals()[f"cmd_{args.command}"]
     return handler(args)
 

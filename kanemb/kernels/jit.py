@@ -12,6 +12,9 @@ point holds the compiled code of every kernel it calls or inlines from other fil
 (a `git pull`, an editable install) would then keep running stale code. So each cache directory
 carries a digest of all kernel sources, and its cached files are dropped when the digest changes.
 
+`notify_compile(callback)` calls back once when a kernel is about to be compiled because neither
+this process nor numba's cache holds it (the command line then says `compiling kernels`).
+
 >>> import numpy as np
 >>> @kernel(cache=False)  # a doctest has no file for numba's on-disk cache
 ... def twice(a, out):
@@ -23,6 +26,7 @@ carries a digest of all kernel sources, and its cached files are dropped when th
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import glob
 import hashlib
@@ -30,6 +34,7 @@ import importlib.util
 import os
 
 from numba import njit
+from numba.core import event as _event
 
 _PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 _STAMP = "kanemb-kernel-sources.sha256"
@@ -119,3 +124,46 @@ def drop_stale_cache(cache_dir) -> bool:
     except OSError:
         pass
     return dropped
+
+
+#: What the command line says while numba compiles kernels that are not in its cache.
+COMPILING = "compiling kernels (first run after install)"
+
+
+class _CompileNotice(_event.Listener):
+    """Calls back once, at the start of the first compilation numba reports (numba emits
+    "numba:compile" only for a signature that is neither compiled in this process nor loaded from
+    its on-disk cache)."""
+
+    def __init__(self, callback):
+        self.callback = callback
+        self.compiles = 0
+
+    def on_start(self, event):
+        self.compiles += 1
+        if self.compiles == 1:
+            self.callback()
+
+    def on_end(self, event):
+        pass
+
+
+@contextlib.contextmanager
+def notify_compile(callback):
+    """While the block runs, call callback() once, just before the first kernel compilation that
+    numba's cache cannot serve; yields the listener (its `compiles` counts the compilations).
+
+    >>> import numpy as np
+    >>> @kernel(cache=False)
+    ... def plus_one(a):
+    ...     return a + 1.0
+    >>> with notify_compile(lambda: print(COMPILING)) as notice:
+    ...     plus_one(1.0), plus_one(2.0)
+    compiling kernels (first run after install)
+    (2.0, 3.0)
+    >>> notice.compiles
+    1
+    """
+    listener = _CompileNotice(callback)
+    with _event.install_listener("numba:compile", listener):
+        yield listener

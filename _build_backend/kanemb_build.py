@@ -1,0 +1,76 @@
+"""kanemb's PEP 517 build backend: setuptools, plus a numba warm-up after an editable build.
+
+`pip install -e .` builds through `build_editable`; after setuptools has built the editable wheel,
+the warm-up (`python -m kanemb.warmup`) runs from the source tree and compiles every kernel entry
+point into numba's in-tree cache (`kanemb/**/__pycache__`), which the installed package then reads:
+the first `kanemb run` loads compiled kernels instead of compiling them for about a minute.
+
+The warm-up runs in pip's isolated build environment, so kanemb's runtime dependencies (numba among
+them, read from `[project] dependencies` of pyproject.toml) are its build requirements for editable
+builds. numba's cache is keyed on the numba version, the CPU and the kernel sources; if the run
+differs (another numba in the target environment, another machine), the cache misses and the first
+run compiles as before, saying so. The warm-up never fails the install: on any error it prints one
+warning line. `KANEMB_BUILD_WARMUP=0` skips it. Wheels and sdists are built by setuptools unchanged
+(a wheel's kernels are compiled at its first run, or by `python -m kanemb.warmup`).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+from setuptools import build_meta as _setuptools
+from setuptools.build_meta import *  # noqa: F403 - every other hook is setuptools' own
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+#: Environment variable: "0", "no", "false" or "off" skips the warm-up of an editable build.
+SWITCH = "KANEMB_BUILD_WARMUP"
+
+
+def warmup_enabled() -> bool:
+    return os.environ.get(SWITCH, "1").strip().lower() not in ("0", "no", "false", "off")
+
+
+def runtime_requirements() -> list[str]:
+    """`[project] dependencies` of pyproject.toml: what the warm-up imports to run the models."""
+    path = os.path.join(ROOT, "pyproject.toml")
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10: setuptools' own reader
+        from setuptools.config.pyprojecttoml import read_configuration
+
+        return list(read_configuration(path)["project"]["dependencies"])
+    with open(path, "rb") as f:
+        return list(tomllib.load(f)["project"]["dependencies"])
+
+
+def get_requires_for_build_editable(config_settings=None):
+    reqs = list(_setuptools.get_requires_for_build_editable(config_settings))
+    return reqs + runtime_requirements() if warmup_enabled() else reqs
+
+
+def build_editable(wheel_directory, config_settings=None, metadata_directory=None):
+    name = _setuptools.build_editable(wheel_directory, config_settings, metadata_directory)
+    if warmup_enabled():
+        warm_up()
+    return name
+
+
+def warm_up() -> bool:
+    """Run `python -m kanemb.warmup` on the source tree; True when it succeeded."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    print(
+        f"kanemb: compiling the numba kernels into the cache, once (about a minute; {SWITCH}=0 skips it)",
+        file=sys.stderr,
+        flush=True,
+    )
+    try:
+        done = subprocess.run([sys.executable, "-m", "kanemb.warmup"], cwd=ROOT, env=env, timeout=3600)
+    except (OSError, subprocess.SubprocessError) as e:
+        print(f"kanemb: warm-up not run ({e}); the first run compiles the kernels", file=sys.stderr)
+        return False
+    if done.returncode != 0:
+        print("kanemb: warm-up failed; the first run compiles the kernels", file=sys.stderr)
+    return done.returncode == 0

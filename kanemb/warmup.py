@@ -1,0 +1,116 @@
+"""Compile every kernel a run reaches into numba's on-disk cache, ahead of the first run.
+
+A cold numba cache costs the first `kanemb run` about a minute of compilation on two cores. An
+editable install (`pip install -e .`) runs this warm-up from the in-tree build backend
+(`_build_backend/kanemb_build.py`), so that minute is spent once, at install time, and the first run
+loads the compiled kernels from the cache. `python -m kanemb.warmup` does the same by hand (after a
+plain `pip install .`, or to fill the cache a `NUMBA_CACHE_DIR` points at).
+
+What is run is derived, not listed: every starting model of `kanemb new` (drop, reefed, cluster)
+with every solver method of the solver table (`kanemb.description.system.SOLVER_TABLE`), written to
+an HDF5 file as `kanemb run` does, plus `Model.xdot` and `Model.mass_matrix`. Compiled methods run a
+short simulated time; the scipy methods share their kernels, so one of them is run. A kernel whose
+signature is already cached is loaded, not compiled again, so a second warm-up takes seconds.
+
+>>> "dopri5" in solver_methods()
+True
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+
+#: Simulated time of each warm-up run [s]: long enough to pass the drop models' first events.
+T_END = 2.0
+
+
+def solver_methods() -> tuple[str, ...]:
+    """The integrators a model file may choose (`solver.method`), from the solver table."""
+    from kanemb.description.system import SOLVER_TABLE
+
+    for p in SOLVER_TABLE.params:
+        if p.name == "method":
+            return tuple(p.check)
+    raise LookupError("solver table has no 'method' parameter")
+
+
+def starter_kinds() -> tuple[str, ...]:
+    """The model kinds of `kanemb new` (each a runnable model file)."""
+    from kanemb.modelfile.starter import DEFAULTS
+
+    return tuple(DEFAULTS)
+
+
+def kernel_signatures() -> set[tuple[str, str]]:
+    """(module.qualname, argument types) of every kanemb kernel compiled or loaded in this process."""
+    from numba.core.registry import CPUDispatcher
+
+    found = set()
+    for modname, mod in list(sys.modules.items()):
+        if not modname.startswith("kanemb") or mod is None:
+            continue
+        for obj in list(vars(mod).values()):
+            if isinstance(obj, CPUDispatcher):
+                name = f"{obj.py_func.__module__}.{obj.py_func.__qualname__}"
+                for sig in obj.signatures:
+                    found.add((name, str(sig)))
+    return found
+
+
+def warm_up(t_end: float = T_END, log=None) -> dict:
+    """Run the warm-up (see the module docstring); returns {run label: wall seconds}.
+    log(text): called with one line per run (None: quiet)."""
+    import numpy as np
+
+    import kanemb
+    from kanemb.modelfile.starter import new
+
+    methods = solver_methods()
+    compiled = [m for m in methods if not m.startswith("scipy-")]
+    scipy_methods = [m for m in methods if m.startswith("scipy-")]
+    times = {}
+    with tempfile.TemporaryDirectory(prefix="kanemb-warmup-") as d:
+        for kind in starter_kinds():
+            path = new(kind, os.path.join(d, kind))[0]
+            model = kanemb.load_model(path)
+            x = np.array(model.x0, dtype=float)
+            t0 = time.perf_counter()
+            model.xdot(0.0, x)
+            model.mass_matrix(x)
+            times[f"{kind}: xdot, mass matrix"] = time.perf_counter() - t0
+            for method in compiled + scipy_methods[:1]:
+                t0 = time.perf_counter()
+                out = os.path.join(d, f"{kind}-{method}.h5")
+                res = model.simulate(t_end=t_end, output=out, method=method)
+                res.close()
+                label = f"{kind}: {method}"
+                times[label] = time.perf_counter() - t0
+                if log is not None:
+                    log(f"{label:28s} {times[label]:6.1f} s")
+    return times
+
+
+def main(argv=None) -> int:
+    """`python -m kanemb.warmup [--quiet]`: fill numba's cache; exit 0, or 1 with the reason."""
+    argv = sys.argv[1:] if argv is None else argv
+    quiet = "--quiet" in argv
+    log = None if quiet else (lambda s: print(f"kanemb warm-up: {s}", file=sys.stderr, flush=True))
+    t0 = time.perf_counter()
+    try:
+        warm_up(log=log)
+    except Exception as e:  # noqa: BLE001 - a warm-up failure only means the first run compiles
+        print(
+            f"kanemb warm-up failed ({type(e).__name__}: {e}); the first run compiles instead",
+            file=sys.stderr,
+        )
+        return 1
+    if log is not None:
+        log(f"done in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
