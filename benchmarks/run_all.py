@@ -13,7 +13,6 @@ import argparse
 import json
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 import time
@@ -33,7 +32,8 @@ TARGETS = {
     "prps_rhs_us": 5.0,
     "xdot_overhead_us": 3.0,
     "descent_s": 0.2,
-    "cold_start_warm_cache_s": 3.0,
+    "first_run_s": 10.0,
+    "cold_start_warm_cache_s": 2.0,
     "study_1000_s": 60.0,
 }
 
@@ -133,30 +133,12 @@ def descent(reps):
     }
 
 
-def cold_start(model_file, t_end=1.0):
-    """Wall time of `kanemb run` in a subprocess with a cold (empty) and then warm numba cache."""
-    exe = os.path.join(os.path.dirname(sys.executable), "kanemb")
-    cmd = [exe] if os.path.exists(exe) else [sys.executable, "-m", "kanemb.cli"]
-    out = {"model": os.path.relpath(model_file, ROOT), "t_end_s": t_end}
-    with tempfile.TemporaryDirectory(prefix="kanemb-cache-") as cache, tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        for label in ("cold_cache_s", "warm_cache_s", "warm_cache_again_s"):
-            t0 = time.perf_counter()
-            p = subprocess.run(
-                cmd + ["run", model_file, "-o", os.path.join(tmp, "o.h5"), "--t-end", str(t_end), "--quiet"],
-                env=env,
-                capture_output=True,
-                text=True,
-            )
-            out[label] = time.perf_counter() - t0
-            if p.returncode != 0:
-                out["error"] = (p.stderr or p.stdout)[-400:]
-                break
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import kanemb, numba"], env=env, capture_output=True)
-        out["import_only_s"] = time.perf_counter() - t0
-    out["warm_cache_s"] = min(out.get("warm_cache_s", np.nan), out.pop("warm_cache_again_s", np.nan))
-    return out
+def cold_start():
+    """A new user's install and first run (benchmarks/coldstart.py): fresh clone and venv,
+    `pip install -e .` (which warms numba's cache up), the first and later runs of the drop model."""
+    from coldstart import first_run
+
+    return first_run()
 
 
 def study(runs, workers):
@@ -315,10 +297,7 @@ def main(argv=None):
     if "descent" in only:
         res["descent"] = descent(3 if a.quick else 5)
     if "cold" in only:
-        f = os.path.join(ROOT, "models", "prps", "flat_circular_drop.yaml")
-        if not os.path.exists(f):
-            f = os.path.join(ROOT, "tests", "modelfile", "models", "drop.yaml")
-        res["cold_start"] = cold_start(f)
+        res["cold_start"] = cold_start()
     if "check" in only:
         from check_time import check_time
 
@@ -420,14 +399,25 @@ def print_table(res):
         c = res["cold_start"]
         if "error" in c:
             rows.append(f"cold start: ERROR {c['error']}")
-        add("kanemb run, cold numba cache", c.get("cold_cache_s", float("nan")), "s")
+        add("pip install -e . (fresh venv, numba cache warmed up)", c.get("install_s", float("nan")), "s")
         add(
-            "kanemb run, warm numba cache",
-            c.get("warm_cache_s", float("nan")),
+            "first kanemb run after install (whole drop)",
+            c.get("first_run_s", float("nan")),
+            "s",
+            TARGETS["first_run_s"],
+        )
+        add(
+            "kanemb run, later runs",
+            c.get("warm_run_s", float("nan")),
             "s",
             TARGETS["cold_start_warm_cache_s"],
         )
         add("  python -c 'import kanemb, numba'", c.get("import_only_s", float("nan")), "s")
+        add(
+            "kanemb run, empty numba cache (the install's cache missed)",
+            c.get("cache_miss_run_s", float("nan")),
+            "s",
+        )
     if "check" in res:
         k = res["check"]
         add(f"kanemb check {os.path.basename(k['model'])}, fresh process", k["check_s"], "s")

@@ -8,8 +8,9 @@ plain `pip install .`, or to fill the cache a `NUMBA_CACHE_DIR` points at).
 
 What is run is derived, not listed: every starting model of `kanemb new` (drop, reefed, cluster)
 with every solver method of the solver table (`kanemb.description.system.SOLVER_TABLE`), written to
-an HDF5 file as `kanemb run` does, plus `Model.xdot` and `Model.mass_matrix`. Compiled methods run a
-short simulated time; the scipy methods share their kernels, so one of them is run. A kernel whose
+an HDF5 file as `kanemb run` does, plus `Model.xdot` and `Model.mass_matrix`. The default method runs
+each model to its end (its stop event); the other compiled methods run a short simulated time; the
+scipy methods share their kernels, so one of them is run. A kernel whose
 signature is already cached is loaded, not compiled again, so a second warm-up takes seconds.
 
 >>> "dopri5" in solver_methods()
@@ -66,9 +67,11 @@ def warm_up(t_end: float = T_END, log=None) -> dict:
     import numpy as np
 
     import kanemb
+    from kanemb.description.system import SOLVER_TABLE
     from kanemb.modelfile.starter import new
 
     methods = solver_methods()
+    default = SOLVER_TABLE.get("method").default
     compiled = [m for m in methods if not m.startswith("scipy-")]
     scipy_methods = [m for m in methods if m.startswith("scipy-")]
     times = {}
@@ -84,7 +87,9 @@ def warm_up(t_end: float = T_END, log=None) -> dict:
             for method in compiled + scipy_methods[:1]:
                 t0 = time.perf_counter()
                 out = os.path.join(d, f"{kind}-{method}.h5")
-                res = model.simulate(t_end=t_end, output=out, method=method)
+                # the default method runs the whole model (its stop events, the last sample)
+                t = None if method == default else t_end
+                res = model.simulate(t_end=t, output=out, method=method)
                 res.close()
                 label = f"{kind}: {method}"
                 times[label] = time.perf_counter() - t0

@@ -1,0 +1,198 @@
+"""The first run after install: the warm-up fills numba's cache, and a run says when it compiles.
+
+* A run whose kernels are not in numba's cache (an empty `NUMBA_CACHE_DIR`) says `compiling kernels
+  (first run after install)` on its progress line, once, before compiling.
+* A run whose kernels are cached says nothing of the kind and compiles nothing.
+* The warm-up (`python -m kanemb.warmup`, run by the build backend at `pip install -e .`) calls every
+  kernel signature that a `kanemb run` of the shipped drop model calls, so after it the run loads
+  everything from the cache.
+* The build backend asks for the runtime dependencies only when it warms up, and never fails an
+  install because the warm-up failed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import subprocess
+import sys
+import time
+
+import pytest
+
+from kanemb.kernels.jit import COMPILING
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DROP = os.path.join(ROOT, "models", "prps", "flat_circular_drop.yaml")
+
+# prints the kernel signatures this process compiled or loaded, as JSON, on the last stdout line
+SIGNATURES = "import json, kanemb.warmup as w; print(json.dumps(sorted(w.kernel_signatures())))"
+
+
+def _env(**extra):
+    env = dict(os.environ)
+    env.pop("NUMBA_DISABLE_JIT", None)
+    env.update(extra)
+    return env
+
+
+def _signatures(stdout: str) -> set:
+    return {tuple(s) for s in json.loads(stdout.strip().splitlines()[-1])}
+
+
+def _run_script(out):
+    return (
+        "import sys, kanemb.cli; "
+        f"rc = kanemb.cli.main(['run', {DROP!r}, '-o', {str(out)!r}, '--overwrite']); "
+        f"{SIGNATURES}; sys.exit(rc)"
+    )
+
+
+def test_cold_run_says_it_compiles_kernels(tmp_path):
+    """Empty cache: the progress line says so before the compile (the run is stopped once it has)."""
+    cache = tmp_path / "numba"
+    cache.mkdir()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kanemb.cli", "run", DROP, "-o", str(tmp_path / "out.h5")],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        env=_env(NUMBA_CACHE_DIR=str(cache)),
+    )
+    seen = b""
+    deadline = time.monotonic() + 300
+    try:
+        while COMPILING.encode() not in seen and time.monotonic() < deadline:
+            ready, _, _ = select.select([proc.stderr], [], [], 1.0)
+            if ready:
+                chunk = os.read(proc.stderr.fileno(), 4096)
+                if not chunk:
+                    break
+                seen += chunk
+    finally:
+        proc.kill()
+        proc.wait()
+    assert COMPILING.encode() in seen, seen.decode(errors="replace")
+    assert seen.count(COMPILING.encode()) == 1
+
+
+@pytest.fixture(scope="module")
+def warm_up_signatures():
+    """Run the warm-up in a fresh process (in the default cache: cheap when it is warm already)."""
+    proc = subprocess.run(
+        [sys.executable, "-c", f"import kanemb.warmup as w; w.warm_up(); {SIGNATURES}"],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=1800,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return _signatures(proc.stdout)
+
+
+def test_warm_up_calls_every_kernel_signature_of_a_run(warm_up_signatures, tmp_path):
+    """Every (kernel, argument types) that `kanemb run` of the drop model compiles or loads is one the
+    warm-up called too; and with a warm cache the run prints no compile notice."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _run_script(tmp_path / "out.h5")],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=1800,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run = _signatures(proc.stdout)
+    names = {name for name, _sig in run}
+    assert "kanemb.simulate.integrators.integrate_segment" in names
+    assert run <= warm_up_signatures, sorted(run - warm_up_signatures)
+    assert "t =" in proc.stderr  # the progress line is on
+    assert COMPILING not in proc.stderr
+
+
+@pytest.mark.slow
+def test_after_the_warm_up_a_run_compiles_nothing(tmp_path):
+    """End to end from an empty cache (a full compile, about a minute of CPU: marked slow): the
+    warm-up says it compiles, and the run after it loads every kernel from the cache."""
+    env = _env(NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    warm = subprocess.run(
+        [sys.executable, "-m", "kanemb.warmup"], capture_output=True, text=True, env=env, timeout=3600
+    )
+    assert warm.returncode == 0, warm.stderr[-3000:]
+    probe = (
+        "import sys, kanemb.cli\n"
+        "from kanemb.kernels.jit import notify_compile\n"
+        "with notify_compile(lambda: None) as n:\n"
+        f"    rc = kanemb.cli.main(['run', {DROP!r}, '-o', {str(tmp_path / 'out.h5')!r}])\n"
+        "print(n.compiles)\n"
+        "sys.exit(rc)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=1800
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert int(proc.stdout.strip().splitlines()[-1]) == 0
+    assert COMPILING not in proc.stderr
+
+
+def test_compile_notice_fires_once_and_only_on_a_compile():
+    """In process: a new signature calls back (once for several compiles); a compiled one does not."""
+    import numpy as np
+
+    from kanemb.kernels.jit import kernel, notify_compile
+
+    @kernel(cache=False)
+    def scale(a, k, out):
+        for i in range(a.shape[0]):
+            out[i] = k * a[i]
+
+    calls = []
+    out = np.zeros(2)
+    with notify_compile(lambda: calls.append(1)) as notice:
+        scale(np.ones(2), 2.0, out)
+        scale(np.ones(2), 3, out)  # an int k: a second signature, a second compile
+    assert calls == [1] and notice.compiles == 2
+    with notify_compile(lambda: calls.append(2)) as notice:
+        scale(np.ones(2), 4.0, out)
+    assert calls == [1] and notice.compiles == 0
+    assert out.tolist() == [4.0, 4.0]
+
+
+def _backend():
+    sys.path.insert(0, os.path.join(ROOT, "_build_backend"))
+    try:
+        import kanemb_build
+    finally:
+        sys.path.pop(0)
+    return kanemb_build
+
+
+def test_backend_requires_the_runtime_dependencies_only_to_warm_up(monkeypatch):
+    tomllib = pytest.importorskip("tomllib", reason="Python 3.11 reads pyproject.toml with tomllib")
+
+    b = _backend()
+    with open(os.path.join(ROOT, "pyproject.toml"), "rb") as f:
+        deps = tomllib.load(f)["project"]["dependencies"]
+    assert any(d.startswith("numba") for d in deps)
+    monkeypatch.setenv(b.SWITCH, "1")
+    assert set(deps) <= set(b.get_requires_for_build_editable())
+    monkeypatch.setenv(b.SWITCH, "0")
+    assert not set(deps) & set(b.get_requires_for_build_editable())
+    assert not set(deps) & set(b.get_requires_for_build_wheel())
+
+
+def test_backend_warm_up_failure_does_not_fail_the_install(monkeypatch, capsys):
+    b = _backend()
+    monkeypatch.setattr(b.sys, "executable", sys.executable)
+    monkeypatch.setenv("PYTHONPATH", os.path.join(ROOT, "no-such-dir"))
+    monkeypatch.setattr(
+        b.subprocess, "run", lambda *a, **k: subprocess.CompletedProcess(a, 1, "", "")
+    )  # the warm-up process exits with an error
+    assert b.warm_up() is False
+    assert "first run compiles" in capsys.readouterr().err
+
+    def missing(*a, **k):
+        raise FileNotFoundError("no interpreter")
+
+    monkeypatch.setattr(b.subprocess, "run", missing)
+    assert b.warm_up() is False
+    assert "first run compiles" in capsys.readouterr().err
