@@ -5,9 +5,9 @@ the warm-up (`python -m kanemb.warmup`) runs from the source tree and compiles e
 point into numba's in-tree cache (`kanemb/**/__pycache__`), which the installed package then reads:
 the first `kanemb run` loads compiled kernels instead of compiling them for about a minute.
 
-The warm-up runs in pip's isolated build environment, so kanemb's runtime dependencies (numba among
-them, read from `[project] dependencies` of pyproject.toml) are its build requirements for editable
-builds. numba's cache is keyed on the numba version, the CPU and the kernel sources; if the run
+The warm-up runs in pip's isolated build environment, so the runtime dependencies that a run imports
+(numba among them, read from `[project] dependencies` of pyproject.toml, less NOT_FOR_WARMUP) are
+the build requirements of editable builds. numba's cache is keyed on the numba version, the CPU and the kernel sources; if the run
 differs (another numba in the target environment, another machine), the cache misses and the first
 run compiles as before, saying so. The warm-up never fails the install: on any error it prints one
 warning line. `KANEMB_BUILD_WARMUP=0` skips it. Wheels and sdists are built by setuptools unchanged
@@ -17,6 +17,7 @@ warning line. `KANEMB_BUILD_WARMUP=0` skips it. Wheels and sdists are built by s
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 
@@ -32,17 +33,28 @@ def warmup_enabled() -> bool:
     return os.environ.get(SWITCH, "1").strip().lower() not in ("0", "no", "false", "off")
 
 
+#: Runtime dependencies a run does not import (the viewer, the plots): not needed to warm up, and
+#: leaving them out of the build environment saves installing them twice.
+NOT_FOR_WARMUP = ("viser", "matplotlib")
+
+
+def requirement_name(req: str) -> str:
+    return re.split(r"[\s<>=!~;\[(]", req.strip(), maxsplit=1)[0].lower()
+
+
 def runtime_requirements() -> list[str]:
-    """`[project] dependencies` of pyproject.toml: what the warm-up imports to run the models."""
+    """`[project] dependencies` of pyproject.toml that the warm-up imports to run the models."""
     path = os.path.join(ROOT, "pyproject.toml")
     try:
         import tomllib
     except ImportError:  # Python 3.10: setuptools' own reader
         from setuptools.config.pyprojecttoml import read_configuration
 
-        return list(read_configuration(path)["project"]["dependencies"])
-    with open(path, "rb") as f:
-        return list(tomllib.load(f)["project"]["dependencies"])
+        deps = read_configuration(path)["project"]["dependencies"]
+    else:
+        with open(path, "rb") as f:
+            deps = tomllib.load(f)["project"]["dependencies"]
+    return [d for d in deps if requirement_name(d) not in NOT_FOR_WARMUP]
 
 
 def get_requires_for_build_editable(config_settings=None):

@@ -282,6 +282,8 @@ def main(argv=None):
     )
     if a.no_peers or (a.quick and not a.only):
         only.discard("peers")
+    if a.quick and not a.only:
+        only.discard("cold")  # a fresh venv and install: minutes, never quick
     res = {"machine": machine(), "targets": TARGETS}
     t_all = time.perf_counter()
     if "rhs" in only:

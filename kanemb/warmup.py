@@ -8,10 +8,12 @@ plain `pip install .`, or to fill the cache a `NUMBA_CACHE_DIR` points at).
 
 What is run is derived, not listed: every starting model of `kanemb new` (drop, reefed, cluster)
 with every solver method of the solver table (`kanemb.description.system.SOLVER_TABLE`), written to
-an HDF5 file as `kanemb run` does, plus `Model.xdot` and `Model.mass_matrix`. The default method runs
+an HDF5 file as `kanemb run` does, plus `Model.xdot`. The default method runs
 each model to its end (its stop event); the other compiled methods run a short simulated time; the
 scipy methods share their kernels, so one of them is run. A kernel whose
 signature is already cached is loaded, not compiled again, so a second warm-up takes seconds.
+Entry points of the analyses only (`Model.mass_matrix` for `kanemb linearize`, the Python-load path
+of `python_force` models) are left to their first use: they would add about 25 s to every install.
 
 >>> "dopri5" in solver_methods()
 True
@@ -82,8 +84,7 @@ def warm_up(t_end: float = T_END, log=None) -> dict:
             x = np.array(model.x0, dtype=float)
             t0 = time.perf_counter()
             model.xdot(0.0, x)
-            model.mass_matrix(x)
-            times[f"{kind}: xdot, mass matrix"] = time.perf_counter() - t0
+            times[f"{kind}: xdot"] = time.perf_counter() - t0
             for method in compiled + scipy_methods[:1]:
                 t0 = time.perf_counter()
                 out = os.path.join(d, f"{kind}-{method}.h5")

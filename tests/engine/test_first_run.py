@@ -173,11 +173,32 @@ def test_backend_requires_the_runtime_dependencies_only_to_warm_up(monkeypatch):
     with open(os.path.join(ROOT, "pyproject.toml"), "rb") as f:
         deps = tomllib.load(f)["project"]["dependencies"]
     assert any(d.startswith("numba") for d in deps)
+    needed = {d for d in deps if b.requirement_name(d) not in b.NOT_FOR_WARMUP}
+    assert any(d.startswith("numba") for d in needed) and len(needed) < len(deps)
     monkeypatch.setenv(b.SWITCH, "1")
-    assert set(deps) <= set(b.get_requires_for_build_editable())
+    assert needed <= set(b.get_requires_for_build_editable())
+    assert not (set(deps) - needed) & set(b.get_requires_for_build_editable())
     monkeypatch.setenv(b.SWITCH, "0")
     assert not set(deps) & set(b.get_requires_for_build_editable())
     assert not set(deps) & set(b.get_requires_for_build_wheel())
+
+
+def test_warm_up_imports_none_of_the_dependencies_the_build_leaves_out():
+    """The build environment lacks NOT_FOR_WARMUP (viser, matplotlib): the warm-up must not need them
+    (run in a process where importing them fails)."""
+    b = _backend()
+    blocker = (
+        "import sys, importlib.abc\n"
+        "class Block(importlib.abc.MetaPathFinder):\n"
+        "    def find_spec(self, name, path, target=None):\n"
+        f"        if name.split('.')[0] in {list(b.NOT_FOR_WARMUP)!r}:\n"
+        "            raise ImportError('not in the build environment: ' + name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+        "import kanemb.warmup as w\n"
+        "w.warm_up(t_end=0.05)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", blocker], capture_output=True, text=True, env=_env())
+    assert proc.returncode == 0, proc.stderr[-3000:]
 
 
 def test_backend_warm_up_failure_does_not_fail_the_install(monkeypatch, capsys):
