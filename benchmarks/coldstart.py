@@ -1,6 +1,6 @@
 """What a new user sees: fresh clone, fresh venv, `pip install -e .`, first run, later runs.
 
-    python benchmarks/coldstart.py            # prints the figures as JSON (about 3 min on 2 cores)
+    python benchmarks/coldstart.py            # prints the figures as JSON (about 6 min on 2 cores)
 
 Steps, each a subprocess timed by wall clock:
 1. `git clone` of this checkout's HEAD into a temporary directory (no numba cache in it);
@@ -9,8 +9,10 @@ Steps, each a subprocess timed by wall clock:
 3. `kanemb run models/prps/flat_circular_drop.yaml -o out.h5` (the whole drop, as the README says):
    `first_run_s`, and `first_run_compiled` = whether it printed the compile notice;
 4. the same run twice more: `warm_run_s` (the faster), and `python -c "import kanemb, numba"`;
-5. the same run with `NUMBA_CACHE_DIR` set to an empty directory: the first run when the install's
-   cache misses (another numba or CPU), `cache_miss_run_s`.
+5. the cache removed (`git clean` of the package), a second venv and `pip install -e .` with
+   `KANEMB_BUILD_WARMUP=0`: `install_no_warmup_s`, and its first run, which compiles the kernels
+   (`first_run_no_warmup_s`: the first run before the warm-up existed, and whenever the install's
+   cache misses).
 """
 
 from __future__ import annotations
@@ -72,9 +74,20 @@ def first_run(python=sys.executable, keep=None) -> dict:
             _timed([os.path.join(venv, "bin", "python"), "-c", "import kanemb, numba"], cwd=src, env=env)[0]
             for _ in range(2)
         )
-        with tempfile.TemporaryDirectory(prefix="kanemb-empty-cache-") as cache:
-            out["cache_miss_run_s"], p = _timed(run, cwd=src, env=dict(env, NUMBA_CACHE_DIR=cache))
-            out["cache_miss_run_compiled"] = COMPILING in p.stderr
+        # the same without the warm-up: what an install cost and a first run took before it (and
+        # what a first run takes when the install's cache misses: another numba, another CPU)
+        venv0 = os.path.join(base, "venv-no-warmup")
+        subprocess.run([python, "-m", "venv", venv0], env=env, check=True)
+        env0 = dict(env, KANEMB_BUILD_WARMUP="0")
+        pip0 = [os.path.join(venv0, "bin", "python"), "-m", "pip", "install", "-q", "-e", "."]
+        subprocess.run(["git", "-C", src, "clean", "-qfdx", "kanemb"], check=True)  # the cache goes
+        out["install_no_warmup_s"], p = _timed(pip0, cwd=src, env=env0)
+        if p.returncode != 0:
+            out["error"] = (p.stderr or p.stdout)[-800:]
+            return out
+        run0 = [os.path.join(venv0, "bin", "kanemb")] + run[1:]
+        out["first_run_no_warmup_s"], p = _timed(run0, cwd=src, env=env0)
+        out["first_run_no_warmup_compiled"] = COMPILING in p.stderr
     out["loadavg_end"] = os.getloadavg()
     return out
 

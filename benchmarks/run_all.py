@@ -415,10 +415,9 @@ def print_table(res):
             TARGETS["cold_start_warm_cache_s"],
         )
         add("  python -c 'import kanemb, numba'", c.get("import_only_s", float("nan")), "s")
+        add("pip install -e . without the warm-up", c.get("install_no_warmup_s", float("nan")), "s")
         add(
-            "kanemb run, empty numba cache (the install's cache missed)",
-            c.get("cache_miss_run_s", float("nan")),
-            "s",
+            "  its first kanemb run (compiles the kernels)", c.get("first_run_no_warmup_s", float("nan")), "s"
         )
     if "check" in res:
         k = res["check"]
