@@ -5,13 +5,15 @@ the warm-up (`python -m kanemb.warmup`) runs from the source tree and compiles e
 point into numba's in-tree cache (`kanemb/**/__pycache__`), which the installed package then reads:
 the first `kanemb run` loads compiled kernels instead of compiling them for about a minute.
 
-The warm-up runs in pip's isolated build environment, so the runtime dependencies that a run imports
-(numba among them, read from `[project] dependencies` of pyproject.toml, less NOT_FOR_WARMUP) are
-the build requirements of editable builds. numba's cache is keyed on the numba version, the CPU and the kernel sources; if the run
-differs (another numba in the target environment, another machine), the cache misses and the first
-run compiles as before, saying so. The warm-up never fails the install: on any error it prints one
-warning line. `KANEMB_BUILD_WARMUP=0` skips it. Wheels and sdists are built by setuptools unchanged
-(a wheel's kernels are compiled at its first run, or by `python -m kanemb.warmup`).
+The warm-up runs in pip's isolated build environment, so the runtime dependencies that a run
+imports (numba among them, read from `[project] dependencies` of pyproject.toml, less
+NOT_FOR_WARMUP) are the build requirements of editable builds, with numba pinned to the version the
+target environment already has when the requirement accepts it (pip keeps that one there). numba's
+cache is keyed on the numba version, the CPU and the kernel sources; if the run differs (another
+numba, another machine), the cache misses and the first run compiles as before, saying so. The
+warm-up never fails the install: on any error it prints one warning line. `KANEMB_BUILD_WARMUP=0`
+skips it. Wheels and sdists are built by setuptools unchanged (a wheel's kernels are compiled at
+its first run, or by `python -m kanemb.warmup`).
 """
 
 from __future__ import annotations
@@ -54,7 +56,42 @@ def runtime_requirements() -> list[str]:
     else:
         with open(path, "rb") as f:
             deps = tomllib.load(f)["project"]["dependencies"]
-    return [d for d in deps if requirement_name(d) not in NOT_FOR_WARMUP]
+    reqs = [d for d in deps if requirement_name(d) not in NOT_FOR_WARMUP]
+    pin = numba_pin([d for d in reqs if requirement_name(d) == "numba"])
+    return reqs + ([pin] if pin else [])
+
+
+def installed_version(dist: str):
+    """Version of `dist` in the environment being installed into, or None: the interpreter running
+    this hook in isolated mode (`-I`), which drops pip's build-environment path."""
+    code = f"import importlib.metadata as m; print(m.version({dist!r}))"
+    try:
+        p = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True, timeout=120)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    v = p.stdout.strip()
+    return v if p.returncode == 0 and v else None
+
+
+def numba_pin(reqs: list[str]):
+    """`numba==V` when the target environment already has a numba V that the requirements accept:
+    pip keeps that one there, and numba's cache only serves the numba version that wrote it (the
+    build environment would otherwise get the newest release). None otherwise."""
+    v = installed_version("numba")
+    if v is None:
+        return None
+    try:
+        from packaging.requirements import Requirement
+    except ImportError:
+        try:
+            from setuptools._vendor.packaging.requirements import Requirement
+        except ImportError:
+            return None
+    try:
+        ok = all(Requirement(r).specifier.contains(v, prereleases=True) for r in reqs)
+    except Exception:  # noqa: BLE001 - an unreadable requirement or version: no pin
+        return None
+    return f"numba=={v}" if ok else None
 
 
 def get_requires_for_build_editable(config_settings=None):

@@ -160,6 +160,34 @@ def test_backend_requires_the_runtime_dependencies_only_to_warm_up(monkeypatch):
     assert not set(deps) & set(b.get_requires_for_build_wheel())
 
 
+def test_backend_pins_the_numba_the_target_environment_keeps(monkeypatch):
+    """numba's cache serves only the version that wrote it: a numba already in the target environment
+    that satisfies the requirement (pip keeps it) is the one the warm-up must use."""
+    b = _backend()
+    monkeypatch.setattr(b, "installed_version", lambda dist: "0.68.1")
+    assert b.numba_pin(["numba>=0.58"]) == "numba==0.68.1"
+    assert "numba==0.68.1" in b.runtime_requirements()
+    monkeypatch.setattr(b, "installed_version", lambda dist: "0.50.0")  # pip will upgrade it
+    assert b.numba_pin(["numba>=0.58"]) is None
+    monkeypatch.setattr(b, "installed_version", lambda dist: None)  # a fresh venv
+    assert b.numba_pin(["numba>=0.58"]) is None
+    assert not [r for r in b.runtime_requirements() if r.startswith("numba==")]
+
+
+def test_backend_reads_the_target_environment_not_its_own(monkeypatch, tmp_path):
+    """installed_version asks the interpreter in isolated mode: PYTHONPATH (how pip's build
+    environment is put on the path) does not leak into the answer."""
+    import numba
+
+    b = _backend()
+    fake = tmp_path / "numba-0.0.1.dist-info"  # another numba first on PYTHONPATH
+    fake.mkdir()
+    (fake / "METADATA").write_text("Metadata-Version: 2.1\nName: numba\nVersion: 0.0.1\n")
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    assert b.installed_version("numba") == numba.__version__
+    assert b.installed_version("no-such-distribution-kanemb") is None
+
+
 def test_warm_up_imports_none_of_the_dependencies_the_build_leaves_out():
     """The build environment lacks NOT_FOR_WARMUP (viser, matplotlib): the warm-up must not need them
     (run in a process where importing them fails)."""
