@@ -8,10 +8,10 @@ plain `pip install .`, or to fill the cache a `NUMBA_CACHE_DIR` points at).
 
 What is run is derived, not listed: every starting model of `kanemb new` (drop, reefed, cluster)
 with every solver method of the solver table (`kanemb.description.system.SOLVER_TABLE`), written to
-an HDF5 file as `kanemb run` does, plus `Model.xdot`. The default method runs
-each model to its end (its stop event); the other compiled methods run a short simulated time; the
-scipy methods share their kernels, so one of them is run. A kernel whose
-signature is already cached is loaded, not compiled again, so a second warm-up takes seconds.
+an HDF5 file as `kanemb run` does, plus `Model.xdot`. The default method runs each model to its end
+(its stop event); the other compiled methods run a short simulated time; the scipy methods share
+their kernels, so one of them is run. A kernel whose signature is already cached is loaded, not
+compiled again, so a second warm-up takes seconds. A run that fails does not stop the others.
 Entry points of the analyses only (`Model.mass_matrix` for `kanemb linearize`, the Python-load path
 of `python_force` models) are left to their first use: they would add about 25 s to every install.
 
@@ -77,25 +77,36 @@ def warm_up(t_end: float = T_END, log=None) -> dict:
     compiled = [m for m in methods if not m.startswith("scipy-")]
     scipy_methods = [m for m in methods if m.startswith("scipy-")]
     times = {}
+    failed = []
+
+    def step(label, fn, *args):
+        t0 = time.perf_counter()
+        try:
+            fn(*args)
+        except Exception as e:  # noqa: BLE001 - one failed run must not keep the others from warming up
+            failed.append(f"{label}: {type(e).__name__}: {e}")
+            if log is not None:
+                log(f"{label:28s} failed: {type(e).__name__}: {e}")
+            return
+        times[label] = time.perf_counter() - t0
+        if log is not None:
+            log(f"{label:28s} {times[label]:6.1f} s")
+
+    def run(model, out, t, method):
+        model.simulate(t_end=t, output=out, method=method).close()
+
     with tempfile.TemporaryDirectory(prefix="kanemb-warmup-") as d:
         for kind in starter_kinds():
-            path = new(kind, os.path.join(d, kind))[0]
-            model = kanemb.load_model(path)
+            model = kanemb.load_model(new(kind, os.path.join(d, kind))[0])
             x = np.array(model.x0, dtype=float)
-            t0 = time.perf_counter()
-            model.xdot(0.0, x)
-            times[f"{kind}: xdot"] = time.perf_counter() - t0
+            step(f"{kind}: xdot", model.xdot, 0.0, x)
             for method in compiled + scipy_methods[:1]:
-                t0 = time.perf_counter()
                 out = os.path.join(d, f"{kind}-{method}.h5")
                 # the default method runs the whole model (its stop events, the last sample)
                 t = None if method == default else t_end
-                res = model.simulate(t_end=t, output=out, method=method)
-                res.close()
-                label = f"{kind}: {method}"
-                times[label] = time.perf_counter() - t0
-                if log is not None:
-                    log(f"{label:28s} {times[label]:6.1f} s")
+                step(f"{kind}: {method}", run, model, out, t, method)
+    if failed:
+        raise RuntimeError("; ".join(failed))
     return times
 
 

@@ -222,3 +222,16 @@ def test_backend_warm_up_failure_does_not_fail_the_install(monkeypatch, capsys):
     monkeypatch.setattr(b.subprocess, "run", missing)
     assert b.warm_up() is False
     assert "first run compiles" in capsys.readouterr().err
+
+
+def test_a_failing_warm_up_run_does_not_stop_the_others(monkeypatch):
+    """A method that cannot run a model is reported, and every other run still warms up."""
+    import kanemb.warmup as w
+
+    monkeypatch.setattr(w, "solver_methods", lambda: ("not-a-method", "rk4"))
+    monkeypatch.setattr(w, "starter_kinds", lambda: ("drop",))
+    lines = []
+    with pytest.raises(RuntimeError, match="drop: not-a-method"):
+        w.warm_up(t_end=0.05, log=lines.append)
+    assert any(s.startswith("drop: rk4") and s.endswith(" s") for s in lines), lines
+    assert any(s.startswith("drop: xdot") for s in lines), lines
