@@ -8,7 +8,8 @@ plain `pip install .`, or to fill the cache a `NUMBA_CACHE_DIR` points at).
 
 What is run is derived, not listed: every starting model of `kanemb new` (drop, reefed, cluster)
 with every solver method of the solver table (`kanemb.description.system.SOLVER_TABLE`), written to
-an HDF5 file as `kanemb run` does, plus `Model.xdot`. The default method runs each model to its end
+an HDF5 file as `kanemb run` does, plus `Model.xdot`, and, in a source checkout, every model file
+under `models/` with the default method (their events: a canopy released as a free body). The default method runs each model to its end
 (its stop event); the other compiled methods run a short simulated time; the scipy methods share
 their kernels, so one of them is run. A kernel whose signature is already cached is loaded, not
 compiled again, so a second warm-up takes seconds. A run that fails does not stop the others.
@@ -21,6 +22,7 @@ True
 
 from __future__ import annotations
 
+import glob
 import os
 import sys
 import tempfile
@@ -47,6 +49,15 @@ def starter_kinds() -> tuple[str, ...]:
     return tuple(DEFAULTS)
 
 
+def shipped_models() -> list[str]:
+    """The model files of the source checkout (`models/*/*.yaml` beside `pyproject.toml`; none in an
+    installed wheel): their events reach entry points that the starters do not (a `release`)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    if not os.path.isfile(os.path.join(root, "pyproject.toml")):
+        return []
+    return sorted(glob.glob(os.path.join(root, "models", "*", "*.yaml")))
+
+
 def kernel_signatures() -> set[tuple[str, str]]:
     """(module.qualname, argument types) of every kanemb kernel compiled or loaded in this process."""
     from numba.core.registry import CPUDispatcher
@@ -69,6 +80,7 @@ def warm_up(t_end: float = T_END, log=None) -> dict:
     import numpy as np
 
     import kanemb
+    from kanemb.description.errors import ModelError
     from kanemb.description.system import SOLVER_TABLE
     from kanemb.modelfile.starter import new
 
@@ -105,6 +117,13 @@ def warm_up(t_end: float = T_END, log=None) -> dict:
                 # the default method runs the whole model (its stop events, the last sample)
                 t = None if method == default else t_end
                 step(f"{kind}: {method}", run, model, out, t, method)
+        for i, path in enumerate(shipped_models()):
+            try:
+                model = kanemb.load_model(path)
+            except ModelError:  # a sub-model (a canopy and riser to include) does not run alone
+                continue
+            label = os.path.relpath(path, os.path.dirname(os.path.dirname(os.path.dirname(path))))
+            step(f"{label}: {default}", run, model, os.path.join(d, f"shipped-{i}.h5"), None, default)
     if failed:
         raise RuntimeError("; ".join(failed))
     return times
