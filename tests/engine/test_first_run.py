@@ -235,3 +235,23 @@ def test_a_failing_warm_up_run_does_not_stop_the_others(monkeypatch):
         w.warm_up(t_end=0.05, log=lines.append)
     assert any(s.startswith("drop: rk4") and s.endswith(" s") for s in lines), lines
     assert any(s.startswith("drop: xdot") for s in lines), lines
+
+
+def test_run_start_up_leaves_out_the_other_commands_heavy_options():
+    """`kanemb run` does not import the viewer (viser) or the study and fit packages to build its
+    parser; every command keeps its own options when it is the one run."""
+    code = (
+        "import sys, kanemb.cli as c\n"
+        "p = c._parser('run')\n"
+        "print(sorted(m for m in ('viser', 'kanemb.viewer.app', 'kanemb.study.cli', 'kanemb.fit.cli') if m in sys.modules))\n"
+        "print(p.parse_args(['run', 'm.yaml', '-o', 'o.h5', '--quiet']).quiet)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["[]", "True"]
+    from kanemb.cli import _parser
+
+    assert _parser("view").parse_args(["view", "o.h5", "--port", "8091"]).port == 8091
+    assert _parser("fit").parse_args(["fit", "f.yaml", "-o", "fit.h5"]).output == "fit.h5"
+    assert _parser("sweep").parse_args(["sweep", "s.yaml", "-o", "s.h5"]).output == "s.h5"
+    assert _parser().parse_args(["view", "o.h5", "--port", "8092"]).port == 8092
