@@ -24,7 +24,25 @@ import subprocess
 import sys
 
 from setuptools import build_meta as _setuptools
-from setuptools.build_meta import *  # noqa: F403 - every other hook is setuptools' own
+from setuptools.build_meta import (  # the hooks this backend does not change are setuptools' own
+    build_sdist,
+    build_wheel,
+    get_requires_for_build_sdist,
+    get_requires_for_build_wheel,
+    prepare_metadata_for_build_editable,
+    prepare_metadata_for_build_wheel,
+)
+
+__all__ = [
+    "build_editable",
+    "build_sdist",
+    "build_wheel",
+    "get_requires_for_build_editable",
+    "get_requires_for_build_sdist",
+    "get_requires_for_build_wheel",
+    "prepare_metadata_for_build_editable",
+    "prepare_metadata_for_build_wheel",
+]
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 #: Environment variable: "0", "no", "false" or "off" skips the warm-up of an editable build.
