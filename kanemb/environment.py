@@ -5,15 +5,16 @@
 accessors below run inside the right-hand side and never allocate. Inertial frame z up: `z` is the geometric altitude [m] (architecture.md).
 
 Atmosphere models
-- ``{"model": "isa", "offset_temperature": dT}``: the ICAO 1993 standard atmosphere (the ``ambiance``
-  package) tabulated at build time every ``TABLE_DZ`` m from ``TABLE_ZMIN`` to ``TABLE_ZMAX``.
+- ``{"model": "isa", "offset_temperature": dT}``: the ICAO 1993 standard atmosphere (Doc 7488's layer
+  table and closed-form layer pressures, kanemb.description.environment_array) tabulated at build time every ``TABLE_DZ`` m from ``TABLE_ZMIN`` to ``TABLE_ZMAX``.
   ln(density), temperature, speed of sound and dynamic viscosity are interpolated linearly on the
   uniform grid (O(1) index, no search). Interpolating ln(rho) rather than rho makes the
   near-exponential density profile almost exactly representable, and the grid is uniform in
-  geopotential altitude so the temperature kinks fall on nodes. Measured against ``ambiance`` at
-  20000 random altitudes in [-1 km, 80 km] (tests/parachute/test_environment.py): max relative
-  error density 4.1e-6 (only next to ambiance's own ~4e-6 density step at the 47 km and 51 km layer
-  joints; < 2e-6 below 40 km), temperature 3e-16, speed of sound 3e-9, viscosity 4e-9.
+  geopotential altitude so the temperature kinks fall on nodes. Measured against the independent
+  ``ambiance`` package at 20000 random altitudes in [-1 km, 80 km] (tests/parachute/test_environment.py):
+  max relative error density 3.7e-6 (only next to the ~4e-6 pressure steps of the standard's rounded
+  base pressures at the 47 km and 51 km layer joints; < 2e-6 below 40 km), temperature 2e-16, speed
+  of sound 3e-9, viscosity 4e-9; the closed form itself agrees with ambiance to 1e-14.
   Outside the table ln(rho) is extrapolated linearly (isothermal-like), the others are held.
   ``offset_temperature`` gives the usual "ISA + dT" day: pressure versus altitude unchanged,
   T = T_ISA + dT, rho = p / (R T), a = sqrt(gamma R T), mu from Sutherland's law at T.

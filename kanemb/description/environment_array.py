@@ -40,29 +40,61 @@ TABLE_ZMAX = 80000.0  # [m]
 TABLE_DH = 10.0  # [m]
 TABLE_H0 = -1010.0  # [m] H(-1000 m) = -1000.16 m, rounded down to a node
 TABLE_H1 = 79010.0  # [m] H(80 km) = 79006.2 m, rounded up
-_R_EARTH = 6356766.0  # [m] ICAO effective Earth radius for H (as ambiance)
 
-# ICAO constants used for the ISA + dT day (same values as ambiance).
+_R_EARTH = 6356766.0  # [m] ICAO effective Earth radius: H = r z / (r + z)
+
+# ICAO constants (Doc 7488).
 _R_AIR = 287.05287  # [J/(kg K)]
 _GAMMA = 1.4
 _SUTH_B = 1.458e-6  # [kg/(m s K^0.5)]
 _SUTH_S = 110.4  # [K]
 
 
-def _isa_rows(z: np.ndarray, dT: float) -> np.ndarray:
-    """ln(rho), T, a, mu of the ISA (+dT) at geometric altitudes z [m]."""
-    from ambiance import Atmosphere
+# ICAO standard atmosphere layers (ICAO Doc 7488, 3rd ed., 1993, Table A; the same values as the U.S.
+# Standard Atmosphere 1976 below 80 km): base geopotential altitude H_b [m], base temperature T_b [K],
+# lapse rate beta [K/m], base pressure p_b [Pa] as the standard tabulates it (rounded to 6 digits, so
+# the pressure steps by up to ~4e-6 relative at some layer joints, as in the standard's own tables).
+_ICAO_LAYERS = np.array(
+    [
+        [-5000.0, 320.65, -6.5e-3, 1.77687e5],
+        [0.0, 288.15, -6.5e-3, 1.01325e5],
+        [11000.0, 216.65, 0.0, 2.26320e4],
+        [20000.0, 216.65, 1.0e-3, 5.47487e3],
+        [32000.0, 228.65, 2.8e-3, 8.68014e2],
+        [47000.0, 270.65, 0.0, 1.10906e2],
+        [51000.0, 270.65, -2.8e-3, 6.69384e1],
+        [71000.0, 214.65, -2.0e-3, 3.95639e0],
+    ]
+)
+_G0 = 9.80665  # [m/s^2] standard gravity of the geopotential altitude
 
-    atm = Atmosphere(z)
-    if dT == 0.0:
-        rho, T, a, mu = atm.density, atm.temperature, atm.speed_of_sound, atm.dynamic_viscosity
-    else:
-        T = atm.temperature + dT
-        if np.any(T <= 0):
-            raise ModelError(f"atmosphere: offset_temperature {dT} K gives a non-positive temperature")
-        rho = atm.pressure / (_R_AIR * T)
-        a = np.sqrt(_GAMMA * _R_AIR * T)
-        mu = _SUTH_B * T**1.5 / (T + _SUTH_S)
+
+def _isa_rows(H: np.ndarray, dT: float) -> np.ndarray:
+    """ln(rho), T, a, mu of the ICAO standard atmosphere (+dT: the same pressure, a temperature dT [K]
+    warmer) at geopotential altitudes H [m] (-5 km .. 80 km).
+
+    Closed form, layer by layer: T = T_b + beta (H - H_b); p = p_b (T_std / T_b)^(-g0 / (beta R)), or
+    p_b exp(-g0 (H - H_b) / (R T_b)) in an isothermal layer; rho = p / (R T); a = sqrt(gamma R T);
+    mu from Sutherland's law. The tests check it against the `ambiance` package.
+
+    >>> rows = _isa_rows(np.array([0.0, 11000.0]), 0.0)
+    >>> [round(float(v), 4) for v in np.exp(rows[:, 0])], rows[:, 1].tolist()
+    ([1.225, 0.3639], [288.15, 216.65])
+    """
+    H = np.asarray(H, dtype=float)
+    k = np.clip(np.searchsorted(_ICAO_LAYERS[:, 0], H, side="right") - 1, 0, len(_ICAO_LAYERS) - 1)
+    Hb, Tb, beta, pb = (_ICAO_LAYERS[k, j] for j in range(4))
+    T_std = Tb + beta * (H - Hb)
+    flat = beta == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p_grad = pb * (T_std / Tb) ** (-_G0 / (np.where(flat, 1.0, beta) * _R_AIR))
+    p = np.where(flat, pb * np.exp(-_G0 * (H - Hb) / (_R_AIR * Tb)), p_grad)
+    T = T_std + dT
+    if np.any(T <= 0):
+        raise ModelError(f"atmosphere: offset_temperature {dT} K gives a non-positive temperature")
+    rho = p / (_R_AIR * T)
+    a = np.sqrt(_GAMMA * _R_AIR * T)
+    mu = _SUTH_B * T**1.5 / (T + _SUTH_S)
     return np.column_stack([np.log(rho), T, a, mu])
 
 
@@ -72,8 +104,7 @@ def _isa_table(dT: float) -> np.ndarray:
     with the same atmosphere, and the table costs a few milliseconds."""
     n = int(round((TABLE_H1 - TABLE_H0) / TABLE_DH)) + 1
     H = TABLE_H0 + TABLE_DH * np.arange(n)
-    z = _R_EARTH * H / (_R_EARTH - H)
-    rows = _isa_rows(np.clip(z, -5000.0, 81000.0), dT)
+    rows = _isa_rows(H, dT)
     rows.setflags(write=False)
     return rows
 
@@ -87,8 +118,7 @@ def pack_environment(
     """Pack gravity [m/s^2], atmosphere and wind (see ATMOSPHERE_TABLE, WIND_TABLE) into one float64 array.
 
     tabulate=False (a model-file check, whose array is never evaluated) leaves out the table of the
-    standard day (offset_temperature 0, which cannot fail) and so does not import ambiance and
-    scipy; every error is still raised.
+    standard day (offset_temperature 0, which cannot fail); every error is still raised.
 
     >>> env = pack_environment(atmosphere={"model": "isa", "offset_temperature": 10.0})
     >>> round(float(env[_T_C]), 2)  # the sea-level slot; kanemb.environment.env_temperature reads the table

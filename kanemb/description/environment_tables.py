@@ -30,7 +30,7 @@ ATMOSPHERE_TABLE = ParamTable(
         Param("speed_of_sound", "float", 340.294, "m/s", "constant only: speed of sound.", check="positive"),
         Param("viscosity", "float", 1.7894e-5, "Pa s", "constant only: dynamic viscosity.", check="positive"),
     ],
-    doc="Atmosphere: ICAO 1993 standard atmosphere (tabulated from ambiance) or constant properties.",
+    doc="Atmosphere: ICAO 1993 standard atmosphere (closed form of ICAO Doc 7488, tabulated at model build) or constant properties.",
 )
 
 WIND_TABLE = ParamTable(

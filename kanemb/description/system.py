@@ -42,7 +42,7 @@ ENVIRONMENT_TABLE = ParamTable(
             "dict",
             {"model": "isa"},
             "",
-            "{model: isa} (ICAO 1993 via ambiance) or {model: constant, density, ...}.",
+            "{model: isa} (ICAO Doc 7488, 1993) or {model: constant, density, ...}.",
         ),
         Param(
             "wind",

@@ -1,4 +1,4 @@
-"""Environment: ISA table against ambiance (interpolation error), constant model, wind profile, gust."""
+"""Environment: ISA closed form and table against ambiance (interpolation error), constant model, wind profile, gust."""
 
 import math
 
@@ -29,11 +29,27 @@ def test_isa_against_ambiance_random_altitudes():
         "sound": max(abs(env_sound_speed(env, x) / r - 1) for x, r in zip(z, atm.speed_of_sound)),
         "viscosity": max(abs(env_viscosity(env, x) / r - 1) for x, r in zip(z, atm.dynamic_viscosity)),
     }
-    # Measured: density 4.1e-6 (at ambiance's own 4e-6 density step at the 47 km and 51 km layer
-    # joints), temperature 3e-16, speed of sound 3e-9, viscosity 4e-9.
+    # Measured: density 3.7e-6 (linear interpolation of ln(rho) next to the ~4e-6 pressure steps of
+    # the standard's rounded base pressures at the 47 km and 51 km layer joints), temperature 2e-16,
+    # speed of sound 3e-9, viscosity 4e-9.
     assert err["density"] < 5e-6, err
     assert err["temperature"] < 1e-12, err
     assert err["sound"] < 1e-8 and err["viscosity"] < 1e-8, err
+
+
+def test_isa_closed_form_against_ambiance_everywhere():
+    """kanemb's own ICAO layer formulas (environment_array._isa_rows) against the independent
+    implementation in ambiance, at 200 001 geopotential altitudes over the whole -5..80 km range
+    (both sides of every layer joint). Measured: 8e-15 in density, 4e-16 in T, a and mu."""
+    from kanemb.description.environment_array import _isa_rows
+
+    H = np.linspace(-5000.0, 79999.0, 200001)
+    r = 6356766.0
+    atm = Atmosphere(r * H / (r - H))
+    rows = _isa_rows(H, 0.0)
+    for col, ref in enumerate([atm.density, atm.temperature, atm.speed_of_sound, atm.dynamic_viscosity]):
+        got = np.exp(rows[:, 0]) if col == 0 else rows[:, col]
+        assert np.max(np.abs(got / ref - 1.0)) < 1e-13, col
 
 
 def test_isa_interpolation_error_away_from_ambiance_steps():
