@@ -29,10 +29,12 @@ from kanemb.description.joint import JOINT_TYPE_CODE
 from kanemb.description.rotations import rotation_matrix
 from kanemb.forces.base import CompileContext
 from kanemb.forces.registry import FAMILIES, OUTPUT_SLOT
+from kanemb.kernels.dynamics import choose_path
 
 _LINK_FIELDS = (
     "nq nu link_parent link_type link_qadr link_uadr link_nq link_nu link_sp link_Rpf link_sc link_Rcf "
-    "link_ax1 link_ax2 link_mass link_inertia link_body link_has_added sup_ptr sup_idx locked0 env qgain"
+    "link_ax1 link_ax2 link_mass link_inertia link_body link_has_added sup_ptr sup_idx locked0 env qgain "
+    "dyn_path"
 )
 _FORCE_FIELDS = " ".join(name for fam in FAMILIES for name in fam.arrays)
 _EVENT_FIELDS = "ev_kind ev_a ev_b ev_c ev_thr ev_dir"
@@ -213,6 +215,7 @@ def pack_system(system, tabulate: bool = True) -> PackedSystem:
     except (KeyError, TypeError, ValueError) as e:
         raise ModelError(f"environment: {e}") from None
     arr["qgain"] = float(system.solver["quaternion_gain"])
+    arr["dyn_path"] = choose_path(system.solver["dynamics"], sup_ptr, arr["link_nu"], nu)
 
     ctx = CompileContext(bodies, body_link, joint_info)
     force_index = {}

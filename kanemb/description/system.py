@@ -93,6 +93,17 @@ SOLVER_TABLE = ParamTable(
             "Norm-control gain k in qdot += k (1 - |q|^2) q.",
             check="nonnegative",
         ),
+        Param(
+            "dynamics",
+            "str",
+            "auto",
+            "",
+            "Solver of Kane's equations: dense (the mass matrix assembled by composite inertias and "
+            "factored on the tree's sparsity), recursive (the articulated-body recursion, O(links)), "
+            "or auto (the one a cost model of both expects faster for the model's tree). Both solve "
+            "the same equations.",
+            check=("auto", "dense", "recursive"),
+        ),
     ],
     doc="Integration settings.",
 )

@@ -5,15 +5,31 @@
             + V_k^T (F_k - m_k a_r,k - mdot_k v_k + mdot_k v_exch,k)  - Z_k^T A_k [a_r,k; alpha_r,k]  + Q
 
 with Z_k = [V_k; Omega_k], A_k the added (apparent) mass about the CM from force models, Q generalized
-forces applied directly to joint speeds (joint springs). The matrix is symmetric positive definite, so
-it is factored by Cholesky. Loops run over each link's support (the speeds of its ancestors' joints),
-and per link the three mass terms are one product Z_k^T G_k Z_k, with G_k = blockdiag(m_k 1, I_k) + A_k
-the link's 6x6 spatial inertia including its apparent mass.
+forces applied directly to joint speeds (joint springs). Per link the three mass terms are one product
+Z_k^T G_k Z_k, with G_k = blockdiag(m_k 1, I_k) + A_k the link's 6x6 spatial inertia including its
+apparent mass, and the right-hand side terms one product Z_k^T h_k.
 
-`assemble` is also where the solver is chosen: above the size where it is faster (`use_recursive`,
-a cost model fitted to measured times), the same equations are solved by the articulated-body
-recursion of kanemb.kernels.recursive instead, in O(links) work, and `cholesky_solve` then returns
-its result. `solve_dense` runs the dense path whatever the size.
+The sums are formed on the tree (`assemble_dense`). Column a of Z_l, for a speed of the joint of
+link k (an ancestor of l or l itself), is the joint's own column S_a of link k carried rigidly to l's
+CM: Z_l(a) = X_lk S_a, X_lk [v; w] = [v + w x (r_l - r_k); w]. So for b a speed of k or of an
+ancestor j of k,
+
+    M[a, b] = S_a^T Ic_k X_kj S_b,   rhs[a] = Q[a] + S_a^T hc_k,
+    Ic_k = sum_{l in subtree(k)} X_lk^T G_l X_lk,   hc_k = sum_{l in subtree(k)} X_lk^T h_l,
+
+the composite inertias and loads of each subtree (accumulated from the leaves,
+Ic_p += X^T Ic_k X; the composite-rigid-body algorithm, Featherstone 2008 ch. 6). Only the joint
+columns S_k of the kinematics are read (kanemb.kernels.kinematics with full=False), and only the
+entries of M that couple a speed with itself and its ancestors are formed, which is all of M's lower
+triangle that is not zero on a tree. The matrix is symmetric positive definite and factored as
+L^T diag(d) L on the tree's sparsity (`ldl_solve`: row a of L has entries at a's ancestor speeds
+only, so a branch never fills another, as MuJoCo factors its mass matrix).
+
+Above the size where it is faster (`use_recursive`, a cost model fitted to measured times) the same
+equations are solved by the articulated-body recursion of kanemb.kernels.recursive instead, in
+O(links) work. The choice is made when the model is compiled (`choose_path`, the model file's
+`solver.dynamics`) and read from `M.dyn_path` by `solve`; `solve_dense` runs the matrix path
+whatever the model chose.
 """
 
 from __future__ import annotations
@@ -24,57 +40,63 @@ from kanemb.kernels import recursive
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.rotation import load33, rotate_tensor33
 
-NAN = math.nan
-# Cost model of the two solvers [ns]: a non-negative least-squares fit (relative residuals) to the
-# minimum solve times of revolute and ball chains of 3-100 links and rigid clusters of 1-8 canopies
+# Values of M.dyn_path (ModelArrays): which solver the compiled right-hand side runs.
+PATH_DENSE = 0
+PATH_RECURSIVE = 1
+PATHS = {"dense": PATH_DENSE, "recursive": PATH_RECURSIVE}
+
+# Cost model of the two solvers [ns] (kinematics + solve, the part that differs between them): a fit
+# to the minimum times of revolute and ball chains of 3-100 links and rigid clusters of 2-8 canopies
 # on a shared 2-core machine (benchmarks/scaling.py, figures in benchmarks/README.md).
-# dense = per link + per support pair (assembly) + per nu^3/6 (Cholesky); recursive = per link + per
-# speed. Only which estimate is smaller matters: it decides which path runs.
-DENSE_PER_LINK = 66.0
-DENSE_PER_PAIR = 2.45
-DENSE_PER_CUBE = 0.47
-RECURSIVE_PER_LINK = 152.0
-RECURSIVE_PER_SPEED = 88.0
+# dense = per link + per (speed, ancestor-or-own speed) pair + per factorisation multiply-add;
+# recursive = per link + per speed. Only which estimate is smaller matters: it decides the path.
+DENSE_PER_LINK = 60.0
+DENSE_PER_PAIR = 2.0
+DENSE_PER_FACTOR = 0.5
+RECURSIVE_PER_LINK = 120.0
+RECURSIVE_PER_SPEED = 60.0
+
+
+def choose_path(setting: str, sup_ptr, link_nu, nu: int) -> int:
+    """M.dyn_path for the model file's `solver.dynamics` setting: "dense", "recursive", or "auto"
+    (the cost model's choice, `use_recursive`).
+
+    >>> import numpy as np
+    >>> sup_ptr, link_nu = np.array([0, 1, 3, 6]), np.array([1, 1, 1])  # a chain of 3 pendulum links
+    >>> choose_path("auto", sup_ptr, link_nu, 3) == PATH_DENSE
+    True
+    >>> choose_path("recursive", sup_ptr, link_nu, 3) == PATH_RECURSIVE
+    True
+    """
+    if setting == "auto":
+        return PATH_RECURSIVE if use_recursive(sup_ptr, link_nu, nu) else PATH_DENSE
+    if setting not in PATHS:
+        raise ValueError(f"dynamics must be one of auto, {', '.join(PATHS)}; got {setting!r}")
+    return PATHS[setting]
 
 
 @kernel(inline="always")
-def assemble(M, D):
-    """Prepare the solve of Kane's equations from the kinematics and loads in D: the dense assembly
-    (`assemble_dense`), or, where `use_recursive` says the recursive path is faster, the recursive
-    solve itself (kanemb.kernels.recursive), which leaves udot in D.udot and marks D.Mm so that
-    `cholesky_solve` returns at once. On that path the mass matrix is not formed: D.Mm holds the
-    joints' articulated inertias on its diagonal (for the error that names a singular joint) and NaN
-    in its corners.
-    """
-    nu = M.nu
-    if use_recursive(M.sup_ptr, M.link_nu, nu):
-        ok = recursive.solve(M, D, D.L.reshape(nu * nu))
-        D.Mm[0, nu - 1] = NAN  # the mark cholesky_solve reads (never in a matrix it can factor)
-        D.Mm[nu - 1, 0] = NAN  # a mass matrix read from D is visibly not formed
-        D.L[nu - 1, nu - 1] = 1.0 if ok else 0.0
-        return
+def solve(M, D):
+    """D.udot from the kinematics (joint columns) and loads in D, on the path the model chose
+    (M.dyn_path). False if the mass matrix is not positive definite; then D.Mm's diagonal holds
+    zero (or less) for the speed found singular (kanemb.model.raise_singular names its joint)."""
+    if M.dyn_path == PATH_RECURSIVE:
+        return recursive.solve(M, D, D.W)
     assemble_dense(M, D)
-    if nu > 1:
-        D.Mm[0, nu - 1] = 0.0
+    return ldl_solve(D.Mm, D.rhs, D.L, D.dofpar, D.udot)
 
 
 @kernel
 def solve_dense(M, D):
-    """The dense path whatever the model's size: assembly and Cholesky into D.udot (False if the
-    mass matrix is not positive definite). Tests and benchmarks set it against the recursive path."""
+    """The matrix path whatever the model chose: assembly and factorisation into D.udot (False if
+    the mass matrix is not positive definite). Model.mass_matrix, tests and benchmarks use it."""
     assemble_dense(M, D)
-    nu = M.nu
-    if nu > 1:
-        D.Mm[0, nu - 1] = 0.0
-    return cholesky_solve(D.Mm, D.rhs, D.L, D.udot)
+    return ldl_solve(D.Mm, D.rhs, D.L, D.dofpar, D.udot)
 
 
 @kernel
 def use_recursive(sup_ptr, link_nu, nu):
-    """True where the recursive path is chosen: the cost model above puts it below the dense path,
-    and its workspace (kanemb.kernels.recursive.workspace_size, plus one flag) fits in D.L (nu x nu).
-    The second condition keeps chains of 20-43 single-speed joints on the dense path, where the
-    recursive one is faster (2.1x at 30 links; a workspace of its own in the Data arrays would lift it).
+    """True where the cost model above puts the recursive path below the dense one.
 
     >>> import numpy as np
     >>> def chain(n, nuj):  # link k of a chain is moved by the (k + 1) nuj speeds up to it
@@ -84,173 +106,290 @@ def use_recursive(sup_ptr, link_nu, nu):
     [False, True, True]
     """
     nl = link_nu.shape[0]
-    if nu < 2 or recursive.workspace_size(nl) + 1 > nu * nu:
+    if nu < 2:
         return False
     pairs = 0
+    factor = 0
     for k in range(nl):
         ns = sup_ptr[k + 1] - sup_ptr[k]
-        pairs += ns * (ns + 1) // 2
-    dense = DENSE_PER_LINK * nl + DENSE_PER_PAIR * pairs + DENSE_PER_CUBE * (nu * nu * nu / 6.0)
+        nj = link_nu[k]
+        for j in range(nj):  # speed ns - nj + j has that many ancestors-or-self
+            d = ns - nj + j + 1
+            pairs += d
+            factor += d * (d - 1) // 2
+    dense = DENSE_PER_LINK * nl + DENSE_PER_PAIR * pairs + DENSE_PER_FACTOR * factor
     return dense > RECURSIVE_PER_LINK * nl + RECURSIVE_PER_SPEED * nu
 
 
 @kernel(inline="always")
 def assemble_dense(M, D):
-    """Fill the lower triangle of D.Mm (nu x nu) and D.rhs (nu) from the kinematics and loads in D.
+    """Fill D.Mm (the lower triangle's entries between each speed and its ancestor speeds) and D.rhs
+    (nu) from the kinematics and loads in D, by composite inertias (module docstring)."""
+    crba(
+        M.link_parent,
+        M.link_uadr,
+        M.link_nu,
+        M.link_has_added,
+        D.R,
+        D.r,
+        D.v,
+        D.w,
+        D.m,
+        D.Ib,
+        D.Idot,
+        D.mdot,
+        D.F,
+        D.T,
+        D.vexch,
+        D.A,
+        D.ar,
+        D.alr,
+        D.Om,
+        D.Vp,
+        D.Q,
+        D.locked,
+        D.Mm,
+        D.rhs,
+        D.W,
+    )
 
-    Scalar locals for the 3x3 algebra; every link works on its support columns only. Only the lower
-    triangle (a >= b) is formed: it is the half the Cholesky factorisation reads, and the upper half
-    of D.Mm is left stale (`Model.mass_matrix` returns the full symmetric matrix).
+
+@kernel
+def crba(
+    link_parent,
+    link_uadr,
+    link_nu,
+    link_has_added,
+    R,
+    r,
+    v,
+    w,
+    m_,
+    Ib,
+    Idot,
+    mdot_,
+    F,
+    T,
+    vexch,
+    A,
+    ar,
+    alr,
+    Om,
+    Vp,
+    Q,
+    locked,
+    Mm,
+    rhs,
+    W,
+):
+    """Kane's mass matrix and right-hand side by composite inertias (see the module docstring).
+
+    W: flat workspace of kanemb.kernels.recursive.workspace_size(nl) floats (per link Ic, 6x6
+    row-major, then hc, 6; the 6-vector carried up the tree in the scratch after them). Entries of
+    Mm between speeds of different branches are never written (they are zero: make_data allocates
+    Mm with zeros). A locked speed gets the identity row and column and a zero right-hand side.
     """
-    nu = M.nu
-    # array fields bound once, outside the loops
-    link_has_added = M.link_has_added
-    link_parent = M.link_parent
-    sup_idx = M.sup_idx
-    sup_ptr = M.sup_ptr
-    D_F = D.F
-    D_Ib = D.Ib
-    D_Idot = D.Idot
-    D_Q = D.Q
-    D_R = D.R
-    D_T = D.T
-    D_alr = D.alr
-    D_ar = D.ar
-    D_locked = D.locked
-    D_m = D.m
-    D_mdot = D.mdot
-    D_v = D.v
-    D_vexch = D.vexch
-    D_w = D.w
-    Mm = D.Mm
-    rhs = D.rhs
-    for a in range(nu):
-        rhs[a] = D_Q[a]
-        for b in range(a + 1):
-            Mm[a, b] = 0.0
-    Zs = D.Zs
-    GZ = D.GZ
-    Om = D.Om
-    Vp = D.Vp
     nl = link_parent.shape[0]
+    PL = 42
+    fs = PL * nl  # scratch: f (6)
     for k in range(nl):
-        m = D_m[k]
+        o = PL * k
+        m = m_[k]
+        for i in range(PL):
+            W[o + i] = 0.0
         if m == 0.0 and not link_has_added[k]:
             continue
-        R00, R01, R02, R10, R11, R12, R20, R21, R22 = load33(D_R, k)
-        # I_N = (R Ib) R^T
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = load33(R, k)
         I00, I01, I02, I10, I11, I12, I20, I21, I22 = rotate_tensor33(
-            R00, R01, R02, R10, R11, R12, R20, R21, R22, D_Ib[k]
+            R00, R01, R02, R10, R11, R12, R20, R21, R22, Ib[k]
         )
-        w0, w1, w2 = D_w[k, 0], D_w[k, 1], D_w[k, 2]
+        d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotate_tensor33(
+            R00, R01, R02, R10, R11, R12, R20, R21, R22, Idot[k]
+        )
+        w0, w1, w2 = w[k, 0], w[k, 1], w[k, 2]
         Iw0 = I00 * w0 + I01 * w1 + I02 * w2
         Iw1 = I10 * w0 + I11 * w1 + I12 * w2
         Iw2 = I20 * w0 + I21 * w1 + I22 * w2
-        # Idot w (Idot given in body axes: mass-change rate, not rotation): ((R Id) R^T) w
-        d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotate_tensor33(
-            R00, R01, R02, R10, R11, R12, R20, R21, R22, D_Idot[k]
+        al0, al1, al2 = alr[k, 0], alr[k, 1], alr[k, 2]
+        ar0, ar1, ar2 = ar[k, 0], ar[k, 1], ar[k, 2]
+        md = mdot_[k]
+        W[o + 36] = F[k, 0] - m * ar0 + md * (vexch[k, 0] - v[k, 0])
+        W[o + 37] = F[k, 1] - m * ar1 + md * (vexch[k, 1] - v[k, 1])
+        W[o + 38] = F[k, 2] - m * ar2 + md * (vexch[k, 2] - v[k, 2])
+        W[o + 39] = (
+            T[k, 0]
+            - (I00 * al0 + I01 * al1 + I02 * al2)
+            - (d00 * w0 + d01 * w1 + d02 * w2)
+            - (w1 * Iw2 - w2 * Iw1)
         )
-        idw0 = d00 * w0 + d01 * w1 + d02 * w2
-        idw1 = d10 * w0 + d11 * w1 + d12 * w2
-        idw2 = d20 * w0 + d21 * w1 + d22 * w2
-        mdot = D_mdot[k]
-        al0, al1, al2 = D_alr[k, 0], D_alr[k, 1], D_alr[k, 2]
-        ar0, ar1, ar2 = D_ar[k, 0], D_ar[k, 1], D_ar[k, 2]
-        Te0 = D_T[k, 0] - (I00 * al0 + I01 * al1 + I02 * al2) - idw0
-        Te1 = D_T[k, 1] - (I10 * al0 + I11 * al1 + I12 * al2) - idw1
-        Te2 = D_T[k, 2] - (I20 * al0 + I21 * al1 + I22 * al2) - idw2
-        Fe0 = D_F[k, 0] - m * ar0 + mdot * (D_vexch[k, 0] - D_v[k, 0])
-        Fe1 = D_F[k, 1] - m * ar1 + mdot * (D_vexch[k, 1] - D_v[k, 1])
-        Fe2 = D_F[k, 2] - m * ar2 + mdot * (D_vexch[k, 2] - D_v[k, 2])
-        Te0 -= w1 * Iw2 - w2 * Iw1
-        Te1 -= w2 * Iw0 - w0 * Iw2
-        Te2 -= w0 * Iw1 - w1 * Iw0
-        s0 = sup_ptr[k]
-        ns = sup_ptr[k + 1] - s0
-        # Z = [V; Omega] on the support columns, packed row by row (contiguous 6-vectors), and
-        # G Z with G = blockdiag(m 1, I_N) + A_k, the link's spatial inertia with its apparent mass
-        for j in range(ns):
-            c = sup_idx[s0 + j]
-            z0, z1, z2 = Vp[k, 0, c], Vp[k, 1, c], Vp[k, 2, c]
-            z3, z4, z5 = Om[k, 0, c], Om[k, 1, c], Om[k, 2, c]
-            Zs[j, 0], Zs[j, 1], Zs[j, 2], Zs[j, 3], Zs[j, 4], Zs[j, 5] = z0, z1, z2, z3, z4, z5
-            GZ[j, 0] = m * z0
-            GZ[j, 1] = m * z1
-            GZ[j, 2] = m * z2
-            GZ[j, 3] = I00 * z3 + I01 * z4 + I02 * z5
-            GZ[j, 4] = I10 * z3 + I11 * z4 + I12 * z5
-            GZ[j, 5] = I20 * z3 + I21 * z4 + I22 * z5
-            rhs[c] += (z0 * Fe0 + z1 * Fe1 + z2 * Fe2) + (z3 * Te0 + z4 * Te1 + z5 * Te2)
-        if link_has_added[k]:
-            _add_apparent_mass(D.A[k], D_ar[k], D_alr[k], Zs, GZ, ns, sup_idx, s0, rhs)
-        for ja in range(ns):
-            a = sup_idx[s0 + ja]
-            za0, za1, za2, za3, za4, za5 = Zs[ja, 0], Zs[ja, 1], Zs[ja, 2], Zs[ja, 3], Zs[ja, 4], Zs[ja, 5]
-            for jb in range(ja + 1):  # lower triangle: support columns are sorted, so b <= a
-                Mm[a, sup_idx[s0 + jb]] += (za0 * GZ[jb, 0] + za1 * GZ[jb, 1] + za2 * GZ[jb, 2]) + (
-                    za3 * GZ[jb, 3] + za4 * GZ[jb, 4] + za5 * GZ[jb, 5]
+        W[o + 40] = (
+            T[k, 1]
+            - (I10 * al0 + I11 * al1 + I12 * al2)
+            - (d10 * w0 + d11 * w1 + d12 * w2)
+            - (w2 * Iw0 - w0 * Iw2)
+        )
+        W[o + 41] = (
+            T[k, 2]
+            - (I20 * al0 + I21 * al1 + I22 * al2)
+            - (d20 * w0 + d21 * w1 + d22 * w2)
+            - (w0 * Iw1 - w1 * Iw0)
+        )
+        W[o], W[o + 7], W[o + 14] = m, m, m
+        W[o + 21], W[o + 22], W[o + 23] = I00, I01, I02
+        W[o + 27], W[o + 28], W[o + 29] = I10, I11, I12
+        W[o + 33], W[o + 34], W[o + 35] = I20, I21, I22
+        if link_has_added[k]:  # G += A;  h -= A [a_r; alpha_r]
+            for i in range(6):
+                t = 0.0
+                for j in range(6):
+                    a_ij = A[k, i, j]
+                    W[o + 6 * i + j] += a_ij
+                    t += a_ij * (ar[k, j] if j < 3 else alr[k, j - 3])
+                W[o + 36 + i] -= t
+    for k in range(nl - 1, -1, -1):
+        o = PL * k
+        ua = link_uadr[k]
+        nj = link_nu[k]
+        for a in range(nj):
+            col = ua + a
+            s0, s1, s2 = Vp[k, 0, col], Vp[k, 1, col], Vp[k, 2, col]
+            s3, s4, s5 = Om[k, 0, col], Om[k, 1, col], Om[k, 2, col]
+            # f = Ic^T S_a, the 6-vector whose dot with the (carried) columns S_b gives M[a, b]
+            for i in range(6):
+                W[fs + i] = (W[o + i] * s0 + W[o + 6 + i] * s1 + W[o + 12 + i] * s2) + (
+                    W[o + 18 + i] * s3 + W[o + 24 + i] * s4 + W[o + 30 + i] * s5
                 )
-    # locked speeds: udot = 0, keeping the matrix SPD (the lower triangle of row and column a)
-    for a in range(nu):
-        if D_locked[a]:
-            for b in range(a):
-                Mm[a, b] = 0.0
-            for b in range(a + 1, nu):
-                Mm[b, a] = 0.0
-            Mm[a, a] = 1.0
-            rhs[a] = 0.0
+            f0, f1, f2, f3, f4, f5 = W[fs], W[fs + 1], W[fs + 2], W[fs + 3], W[fs + 4], W[fs + 5]
+            if locked[col]:
+                rhs[col] = 0.0
+                Mm[col, col] = 1.0
+                for b in range(a):
+                    Mm[col, ua + b] = 0.0
+            else:
+                rhs[col] = Q[col] + (
+                    (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
+                    + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
+                )
+                for b in range(a + 1):
+                    cb = ua + b
+                    if locked[cb]:
+                        Mm[col, cb] = 0.0
+                    else:
+                        Mm[col, cb] = (f0 * Vp[k, 0, cb] + f1 * Vp[k, 1, cb] + f2 * Vp[k, 2, cb]) + (
+                            f3 * Om[k, 0, cb] + f4 * Om[k, 1, cb] + f5 * Om[k, 2, cb]
+                        )
+            lk = k
+            p = link_parent[k]
+            while p >= 0:  # carry f to the parent's CM: [f; t] -> [f; t + (r_l - r_p) x f]
+                l0, l1, l2 = r[lk, 0] - r[p, 0], r[lk, 1] - r[p, 1], r[lk, 2] - r[p, 2]
+                f3 += l1 * f2 - l2 * f1
+                f4 += l2 * f0 - l0 * f2
+                f5 += l0 * f1 - l1 * f0
+                up = link_uadr[p]
+                for b in range(link_nu[p]):
+                    cb = up + b
+                    if locked[col] or locked[cb]:
+                        Mm[col, cb] = 0.0
+                    else:
+                        Mm[col, cb] = (f0 * Vp[p, 0, cb] + f1 * Vp[p, 1, cb] + f2 * Vp[p, 2, cb]) + (
+                            f3 * Om[p, 0, cb] + f4 * Om[p, 1, cb] + f5 * Om[p, 2, cb]
+                        )
+                lk = p
+                p = link_parent[p]
+        p = link_parent[k]
+        if p >= 0:  # hc_p += X^T hc_k, Ic_p += X^T Ic_k X
+            l0, l1, l2 = r[k, 0] - r[p, 0], r[k, 1] - r[p, 1], r[k, 2] - r[p, 2]
+            po = PL * p
+            h0, h1, h2 = W[o + 36], W[o + 37], W[o + 38]
+            W[po + 36] += h0
+            W[po + 37] += h1
+            W[po + 38] += h2
+            W[po + 39] += W[o + 39] + (l1 * h2 - l2 * h1)
+            W[po + 40] += W[o + 40] + (l2 * h0 - l0 * h2)
+            W[po + 41] += W[o + 41] + (l0 * h1 - l1 * h0)
+            recursive.add_shifted(W, o, po, l0, l1, l2)
 
 
 @kernel
-def _add_apparent_mass(A, ar, alr, Zs, GZ, ns, sup_idx, s0, rhs):
-    """GZ += A Z on the packed support columns; rhs -= Z^T A [a_r; alpha_r] (A: 6x6, [v; w] order)."""
-    acc0, acc1, acc2, acc3, acc4, acc5 = ar[0], ar[1], ar[2], alr[0], alr[1], alr[2]
-    Aa0 = A[0, 0] * acc0 + A[0, 1] * acc1 + A[0, 2] * acc2 + A[0, 3] * acc3 + A[0, 4] * acc4 + A[0, 5] * acc5
-    Aa1 = A[1, 0] * acc0 + A[1, 1] * acc1 + A[1, 2] * acc2 + A[1, 3] * acc3 + A[1, 4] * acc4 + A[1, 5] * acc5
-    Aa2 = A[2, 0] * acc0 + A[2, 1] * acc1 + A[2, 2] * acc2 + A[2, 3] * acc3 + A[2, 4] * acc4 + A[2, 5] * acc5
-    Aa3 = A[3, 0] * acc0 + A[3, 1] * acc1 + A[3, 2] * acc2 + A[3, 3] * acc3 + A[3, 4] * acc4 + A[3, 5] * acc5
-    Aa4 = A[4, 0] * acc0 + A[4, 1] * acc1 + A[4, 2] * acc2 + A[4, 3] * acc3 + A[4, 4] * acc4 + A[4, 5] * acc5
-    Aa5 = A[5, 0] * acc0 + A[5, 1] * acc1 + A[5, 2] * acc2 + A[5, 3] * acc3 + A[5, 4] * acc4 + A[5, 5] * acc5
-    for j in range(ns):
-        z0, z1, z2, z3, z4, z5 = Zs[j, 0], Zs[j, 1], Zs[j, 2], Zs[j, 3], Zs[j, 4], Zs[j, 5]
-        for i in range(6):
-            GZ[j, i] += (A[i, 0] * z0 + A[i, 1] * z1 + A[i, 2] * z2) + (
-                A[i, 3] * z3 + A[i, 4] * z4 + A[i, 5] * z5
-            )
-        rhs[sup_idx[s0 + j]] -= (z0 * Aa0 + z1 * Aa1 + z2 * Aa2) + (z3 * Aa3 + z4 * Aa4 + z5 * Aa5)
+def ldl_solve(Mm, rhs, L, dofpar, out):
+    """Solve Mm out = rhs for SPD Mm by the factorisation Mm = L^T diag(d) L on the tree's
+    sparsity (L unit lower triangular, d on L's diagonal; no allocation). dofpar[a] is the speed
+    that precedes speed a on its path to the root (-1 at a root): row a of Mm and of L has entries at
+    dofpar[a], dofpar[dofpar[a]], ... only. Only those entries of Mm (lower triangle) are read.
+    Returns False if Mm is not positive definite.
 
-
-@kernel
-def cholesky_solve(Mm, rhs, L, out):
-    """Solve Mm out = rhs for SPD Mm by Cholesky into L (no allocation). Returns False if not SPD.
-
-    Only the lower triangle of Mm is read, and its upper corner Mm[0, n-1]: NaN there (never in a
-    matrix that can be factored) is the mark of `assemble` that the recursive path has solved
-    already, and then L[n-1, n-1] == 1 says whether it succeeded."""
+    >>> import numpy as np
+    >>> Mm = np.array([[4.0, 0, 0], [1.0, 3.0, 0], [2.0, 0, 5.0]])  # lower triangle of a tree's matrix
+    >>> out = np.zeros(3)
+    >>> bool(ldl_solve(Mm, np.array([1.0, 2.0, 3.0]), np.zeros((3, 3)), np.array([-1, 0, 0]), out))
+    True
+    >>> full = np.tril(Mm) + np.tril(Mm, -1).T
+    >>> bool(np.allclose(full @ out, [1.0, 2.0, 3.0], rtol=1e-15, atol=1e-15))
+    True
+    """
     n = rhs.shape[0]
-    if n > 1 and Mm[0, n - 1] != Mm[0, n - 1]:  # marked by `assemble`: solved by the recursive path
-        return L[n - 1, n - 1] == 1.0
-    for j in range(n):
-        s = Mm[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
+    for k in range(n):
+        L[k, k] = Mm[k, k]
+        i = dofpar[k]
+        while i >= 0:
+            L[k, i] = Mm[k, i]
+            i = dofpar[i]
+    for k in range(n - 1, -1, -1):
+        dk = L[k, k]
+        if not dk > 0.0:
             return False
-        ljj = math.sqrt(s)
-        L[j, j] = ljj
-        for i in range(j + 1, n):
-            s = Mm[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / ljj
-    for i in range(n):
-        s = rhs[i]
-        for k in range(i):
-            s -= L[i, k] * out[k]
-        out[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = out[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * out[k]
-        out[i] = s / L[i, i]
+        i = dofpar[k]
+        while i >= 0:
+            t = L[k, i] / dk
+            j = i
+            while j >= 0:
+                L[i, j] -= t * L[k, j]
+                j = dofpar[j]
+            L[k, i] = t
+            i = dofpar[i]
+    for k in range(n):
+        out[k] = rhs[k]
+    for k in range(n - 1, -1, -1):  # L^T z = rhs
+        zk = out[k]
+        i = dofpar[k]
+        while i >= 0:
+            out[i] -= L[k, i] * zk
+            i = dofpar[i]
+    for k in range(n):
+        out[k] /= L[k, k]
+    for k in range(n):  # L out = z / d
+        s = out[k]
+        i = dofpar[k]
+        while i >= 0:
+            s -= L[k, i] * out[i]
+            i = dofpar[i]
+        out[k] = s
     return True
+
+
+def speed_parents(link_parent, link_uadr, link_nu, sup_ptr, sup_idx):
+    """dofpar of `ldl_solve` for a model's links: the speed before each speed on its path to the
+    root (the previous speed of the same joint, else the last speed of the nearest ancestor joint
+    that has speeds; -1 for none).
+
+    >>> import numpy as np  # a free root (6 speeds) and two ball links on it
+    >>> speed_parents(np.array([-1, 0, 0]), np.array([0, 6, 9]), np.array([6, 3, 3]),
+    ...               np.array([0, 6, 15, 24]), np.r_[0:6, 0:9, 0:6, 9:12]).tolist()
+    [-1, 0, 1, 2, 3, 4, 5, 6, 7, 5, 9, 10]
+    """
+    import numpy as np
+
+    nu = int(sum(int(n) for n in link_nu))
+    par = np.full(nu, -1, dtype=np.int64)
+    for k in range(len(link_parent)):
+        ua, nj = int(link_uadr[k]), int(link_nu[k])
+        if nj == 0:
+            continue
+        p = int(link_parent[k])
+        first = -1
+        if p >= 0 and sup_ptr[p + 1] > sup_ptr[p]:
+            first = int(sup_idx[sup_ptr[p + 1] - 1])
+        par[ua] = first
+        for j in range(1, nj):
+            par[ua + j] = ua + j - 1
+    return par

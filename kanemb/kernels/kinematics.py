@@ -72,12 +72,15 @@ def _axis_matrix(ax, angle):
 
 
 @kernel(inline="always")
-def forward_kinematics(M, D, x):
+def forward_kinematics(M, D, x, full=True):
     """Fill D.R, D.r, D.v, D.w, D.Om, D.Vp, D.ar, D.alr for state x = [q; u] (CM-origin links).
 
     The joint's relative kinematics (per type, as in docs/architecture.md) and the recursion in the
-    module docstring, written with scalar locals; Omega and V are only touched on each link's support columns (the others stay zero, as
-    make_data allocates them).
+    module docstring, written with scalar locals. With `full`, Omega_k and V_k are formed on all of
+    link k's support columns (the others stay zero, as make_data allocates them): O(links x depth).
+    Without it, only the joint's own columns of link k (the columns S_k both solvers read: the
+    composite-inertia assembly and the articulated-body recursion of kanemb.kernels.dynamics and
+    kanemb.kernels.recursive) are written, O(links); the ancestors' columns keep what they held.
     """
     nq = M.nq
     # array fields bound once, outside the loops
@@ -256,7 +259,7 @@ def forward_kinematics(M, D, x):
             w1 = wp1 + wr1
             w2 = wp2 + wr2
             # Omega_k = Omega_p (+ joint columns below); V_k = V_p - [rho x] Omega_p (+ ...)
-            for jj in range(sup_ptr[p], sup_ptr[p + 1]):
+            for jj in range(sup_ptr[p], sup_ptr[p + 1] if full else sup_ptr[p]):
                 c = sup_idx[jj]
                 o0, o1, o2 = Om[p, 0, c], Om[p, 1, c], Om[p, 2, c]
                 Om[k, 0, c] = o0
@@ -304,7 +307,7 @@ def forward_kinematics(M, D, x):
             Vp[k, 2, c] = 0.0 + GHv[2, j]
         # V_k += [b x] Omega_k ; v_k -= w_k x b
         if b0 != 0.0 or b1 != 0.0 or b2 != 0.0:
-            for jj in range(s0, s1):
+            for jj in range(s0 if full else s1 - nuj, s1):  # the joint's own columns come last
                 c = sup_idx[jj]
                 o0, o1, o2 = Om[k, 0, c], Om[k, 1, c], Om[k, 2, c]
                 Vp[k, 0, c] += b1 * o2 - b2 * o1

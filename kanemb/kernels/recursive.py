@@ -60,7 +60,7 @@ def workspace_size(nl):
 
 
 @kernel
-def _add_shifted(W, src, dst, l0, l1, l2):
+def add_shifted(W, src, dst, l0, l1, l2):
     """W[dst] (6x6) += X^T W[src] X with X [v; w] = [v + w x l; w] (X^T [f; t] = [f; t + l x f])."""
     # columns 3..5: M[:, 3:] = S[:, 3:] - S[:, :3] x l (row by row); then rows 3..5: += l x M[:3, col]
     for i in range(6):
@@ -274,7 +274,7 @@ def aba(
         W[po + 39] += t0 + (l1 * f2 - l2 * f1)
         W[po + 40] += t1 + (l2 * f0 - l0 * f2)
         W[po + 41] += t2 + (l0 * f1 - l1 * f0)
-        _add_shifted(W, ps, po, l0, l1, l2)
+        add_shifted(W, ps, po, l0, l1, l2)
     # 3. root to leaves: accelerations
     for k in range(nl):
         o = _PER_LINK * k

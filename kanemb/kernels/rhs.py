@@ -14,11 +14,14 @@ from collections import namedtuple
 import numpy as np
 
 from kanemb.forces.registry import FAMILIES, OUTPUTS
-from kanemb.kernels.dynamics import assemble, cholesky_solve
+from kanemb.kernels.dynamics import solve, speed_parents
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.kinematics import forward_kinematics, quaternion_rates
+from kanemb.kernels.recursive import workspace_size
 
-_ENGINE_FIELDS = "R r v w Om Vp ar alr F T A m Ib mdot Idot vexch Q Mm L rhs udot locked Zs GZ tR tH t3 t6 g"
+_ENGINE_FIELDS = (
+    "R r v w Om Vp ar alr F T A m Ib mdot Idot vexch Q Mm L rhs udot locked Zs GZ tR tH t3 t6 g W dofpar"
+)
 DataArrays = namedtuple(
     "DataArrays",
     _ENGINE_FIELDS.split()
@@ -70,6 +73,8 @@ def make_data(M, locked=None, nchan=None) -> DataArrays:
         t3=np.zeros((12, 3)),
         t6=np.zeros(6),
         g=np.zeros(3),
+        W=np.zeros(workspace_size(nl)),
+        dofpar=speed_parents(M.link_parent, M.link_uadr, M.link_nu, M.sup_ptr, M.sup_idx),
         xd=np.zeros(int(M.nq) + nu),
         **fam_arrays,
     )
@@ -121,8 +126,8 @@ FAMILY_SOURCE = family_source()[0]
 
 
 @kernel(inline="always")
-def _loads_body(t, x, M, D):
-    forward_kinematics(M, D, x)
+def _loads_body(t, x, M, D, full):
+    forward_kinematics(M, D, x, full)
     nl = M.link_parent.shape[0]
     for k in range(nl):
         D.m[k] = M.link_mass[k]
@@ -145,22 +150,21 @@ def _loads_body(t, x, M, D):
 
 @kernel(inline="always")
 def _evaluate_body(t, x, M, D):
-    _loads_body(t, x, M, D)
-    assemble(M, D)
-    return cholesky_solve(D.Mm, D.rhs, D.L, D.udot)
+    _loads_body(t, x, M, D, False)  # the solvers read the joint columns of Omega, V only
+    return solve(M, D)
 
 
 @kernel
 def evaluate_loads(t, x, M, D):
-    """Kinematics and all compiled loads at (t, x), stopping before assembly (Python loads go next)."""
-    _loads_body(t, x, M, D)
+    """Kinematics and all compiled loads at (t, x), stopping before assembly (Python loads go next).
+    Omega and V are formed on every support column here (the right-hand side forms the joints' own)."""
+    _loads_body(t, x, M, D, True)
 
 
 @kernel
 def solve_loaded(M, D):
     """Assemble Kane's equations from the loads in D and solve for D.udot. False if singular."""
-    assemble(M, D)
-    return cholesky_solve(D.Mm, D.rhs, D.L, D.udot)
+    return solve(M, D)
 
 
 @kernel
