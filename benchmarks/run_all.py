@@ -368,13 +368,13 @@ def print_table(res):
         what = f"chain {v['joint']} N={v['n']}" if v["kind"] == "chain" else f"rigid cluster of {v['n']}"
         path = "recursive" if v["recursive_chosen"] else "dense"
         add(f"{what} (nu={v['nu']}) RHS, {path} path", v["rhs_us"], "us")
-        add("  solve alone: dense / recursive", v["dense_solve_us"], "us")
-        add("  ", v["recursive_solve_us"], "us")
+        add("  RHS with each path forced: dense / recursive", v["rhs_dense_us"], "us")
+        add("  ", v["rhs_recursive_us"], "us")
         if "mj_forward_us" in v:
             add("  MuJoCo mj_forward (C loop); ratio RHS / mj_forward", v["mj_forward_us"], "us")
             add("  ", v["ratio_rhs_over_mj_forward"], "-")
     for label, e in sc.get("growth_exponents", {}).items():
-        for col in ("rhs_us", "recursive_solve_us", "dense_solve_us", "mj_forward_us"):
+        for col in ("rhs_us", "rhs_dense_us", "rhs_recursive_us", "mj_forward_us"):
             if col in e:
                 add(
                     f"growth exponent {label} {col[:-3]} (N = {e['fitted_n'][0]}..{e['fitted_n'][-1]})",

@@ -1,6 +1,7 @@
 """Scaling rows: chains of N = 3..100 bodies (revolute and ball) and rigid clusters of 2..8 canopies,
-kanemb's RHS (the path it chooses), its two solvers alone (dense assembly + Cholesky, recursive
-articulated-body), and MuJoCo's mj_forward in a C loop on the same topology written as MJCF.
+kanemb's RHS on the path it chooses and on each path forced (`solver.dynamics`: dense = mass matrix by
+composite inertias + LDL^T on the tree, recursive = articulated-body), and MuJoCo's mj_forward in a C
+loop on the same topology written as MJCF.
 
 Timing rule (the machine is shared): kanemb and MuJoCo measurements are interleaved size by size,
 each figure is the minimum over many short repeats, in two rounds, and the minimum of the rounds is
@@ -12,18 +13,17 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from numba import njit
 
 import models
-from kanemb.kernels import recursive
-from kanemb.kernels.dynamics import solve_dense, use_recursive
-from kanemb.kernels.rhs import evaluate_loads, rhs
+from kanemb.kernels.dynamics import PATH_RECURSIVE
+from kanemb.kernels.jit import kernel
+from kanemb.kernels.rhs import rhs
 
 CHAIN_N = (3, 5, 10, 20, 30, 50, 100)
 CLUSTER_N = (2, 3, 4, 5, 6, 8)
 
 
-@njit
+@kernel(cache=False)  # as the integrators call it: compiled without numba's reference counting
 def _rhs_loop(n, x, M, D, xd):
     s = 0.0
     for _i in range(n):
@@ -31,22 +31,6 @@ def _rhs_loop(n, x, M, D, xd):
         rhs(0.5, x, M, D, xd)
         s += xd[-1]
     return s
-
-
-@njit
-def _dense_loop(n, M, D):
-    ok = True
-    for _i in range(n):
-        ok &= solve_dense(M, D)
-    return ok
-
-
-@njit
-def _recursive_loop(n, M, D, W):
-    ok = True
-    for _i in range(n):
-        ok &= recursive.solve(M, D, W)
-    return ok
 
 
 def _best(fn, n, reps):
@@ -60,20 +44,21 @@ def _best(fn, n, reps):
 
 
 def kanemb_costs(system, reps):
-    """us per RHS (njit loop, automatic path) and per solve on each path (loads evaluated once)."""
-    m = system.compile()
-    M, D = m.arrays, m.make_data()
-    x = m.initial_state()
-    x[m.nq :] += np.random.default_rng(0).normal(0.0, 0.1, m.nu)
-    xd = np.zeros_like(x)
-    n = max(5, int(20000 / (m.nu * m.nu)))
-    out = {"nu": m.nu, "links": int(M.link_parent.shape[0])}
-    out["recursive_chosen"] = bool(use_recursive(M.sup_ptr, M.link_nu, m.nu))
-    out["rhs_us"] = _best(lambda k: _rhs_loop(k, x, M, D, xd), n, reps)
-    evaluate_loads(0.5, x, M, D)
-    W = np.zeros(recursive.workspace_size(M.link_parent.shape[0]))
-    out["dense_solve_us"] = _best(lambda k: _dense_loop(k, M, D), n, reps)
-    out["recursive_solve_us"] = _best(lambda k: _recursive_loop(k, M, D, W), n, reps)
+    """us per RHS (kernel loop) on the path the model chooses and on each path forced."""
+    out = {}
+    for key, setting in (("rhs_us", "auto"), ("rhs_dense_us", "dense"), ("rhs_recursive_us", "recursive")):
+        s = system.copy()
+        s.set_solver(dynamics=setting)
+        m = s.compile()
+        M, D = m.arrays, m.make_data()
+        x = m.initial_state()
+        x[m.nq :] += np.random.default_rng(0).normal(0.0, 0.1, m.nu)
+        xd = np.zeros_like(x)
+        n = max(5, int(20000 / (m.nu * m.nu)))
+        if setting == "auto":
+            out.update(nu=m.nu, links=int(M.link_parent.shape[0]))
+            out["recursive_chosen"] = bool(M.dyn_path == PATH_RECURSIVE)
+        out[key] = _best(lambda k: _rhs_loop(k, x, M, D, xd), n, reps)  # noqa: B023 (called at once)
     return out
 
 
@@ -166,7 +151,7 @@ def scaling(reps, rounds=2, chain_n=CHAIN_N, cluster_n=CLUSTER_N):
         rows = [out[f"{prefix}{n}"] for n in ns]
         big = [r for r in rows if r["n"] >= (10 if label != "cluster" else 2)]
         e = {}
-        for col in ("rhs_us", "dense_solve_us", "recursive_solve_us", "mj_forward_us"):
+        for col in ("rhs_us", "rhs_dense_us", "rhs_recursive_us", "mj_forward_us"):
             if all(col in r for r in big):
                 e[col] = growth_exponent([r["n"] for r in big], [r[col] for r in big])
         e["fitted_n"] = [r["n"] for r in big]

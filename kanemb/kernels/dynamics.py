@@ -34,8 +34,6 @@ whatever the model chose.
 
 from __future__ import annotations
 
-import math
-
 from kanemb.kernels import recursive
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.rotation import load33, rotate_tensor33

@@ -22,8 +22,8 @@ starting from IA = G_k, pA = -f_k; then forwards `a' = X a_p + c`, `udot_j = D^-
 `a_k = a' + S udot_j`. A locked speed has its column of S removed (its row of D is the identity and
 its udot is 0), as the dense path replaces its row and column by the identity. A link without mass
 and without apparent mass contributes nothing, in both paths. The work is linear in the number of
-links (6x6 algebra per link); the kinematics that feed it (kanemb.kernels.kinematics) still form
-Omega and V on every link's support.
+links (6x6 algebra per link), and it reads only the joint columns S_k of Omega and V, which the
+kinematics of the right-hand side form in O(links) (kanemb.kernels.kinematics, full=False).
 
 `aba` takes plain arrays and a flat float workspace `W` of at least `workspace_size(nl)` entries
 (no allocation in the kernel). Per speed it uses three rows of the Data arrays as scratch: `U` (nu, 6)
@@ -332,7 +332,8 @@ def aba(
 
 @kernel(inline="always")
 def solve(M, D, W):
-    """D.udot by the recursive path from the loads and kinematics in D (see `aba`); W: workspace."""
+    """D.udot by the recursive path from the loads and kinematics in D (see `aba`); W: workspace
+    (the Data's own, D.W, in the right-hand side)."""
     return aba(
         M.link_parent,
         M.link_uadr,

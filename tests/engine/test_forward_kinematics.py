@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import kanemb as kb
+from kanemb.kernels.rhs import evaluate_loads
 
 JOINT_CHAIN = ("free", "ball", "universal", "revolute", "prismatic", "fixed")
 
@@ -78,7 +79,9 @@ def _random_state(model, rng):
 
 
 def _links(model, x):
-    D = model.kinematics(x)
+    # evaluate_loads forms Omega and V on every support column (the RHS only the joints' own)
+    D = model.make_data()
+    evaluate_loads(0.0, np.ascontiguousarray(x, dtype=float), model.arrays, D)
     return (
         D.R.copy(),
         D.r.copy(),

@@ -1,5 +1,6 @@
-"""The recursive solver (kanemb.kernels.recursive) against the dense Kane path (assembled mass matrix
-and Cholesky, kanemb.kernels.dynamics.solve_dense): the same udot to 1e-12 relative on random states
+"""The recursive solver (kanemb.kernels.recursive) against the dense Kane path (the mass matrix by
+composite inertias and LDL^T on the tree, kanemb.kernels.dynamics), each forced by the model's
+`solver.dynamics` and run through the compiled right-hand side: the same udot to 1e-12 relative on random states
 of chains and trees of every joint type, the PRPS with apparent and included mass, and clusters with
 locked speeds and variable mass; the automatic choice between the two paths; and the energy of a
 conservative chain integrated on the recursive path."""
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 
 import kanemb as kb
-from kanemb.kernels.dynamics import use_recursive
+from kanemb.kernels.dynamics import PATHS, use_recursive
 from kanemb.kernels.recursive import solve_udot, workspace_size
 from kanemb.parachute.prps import add_riser_canopy, prps_system
 
@@ -59,10 +60,29 @@ def randomize(model, rng, speed=1.0):
     return x
 
 
+def forced(model, path):
+    """The model compiled again with `solver.dynamics: path` ("dense" or "recursive")."""
+    s = model.system.copy()
+    s.set_solver(dynamics=path)
+    m = s.compile()
+    assert m.arrays.dyn_path == PATHS[path]
+    return m
+
+
 def relative_difference(model, x, t=0.0, locked=None):
-    """max |udot_recursive - udot_dense| / max |udot_dense|, and the dense udot."""
-    ud = solve_udot(model, t, x, data=model.make_data(locked), path="dense")
-    ur = solve_udot(model, t, x, data=model.make_data(locked), path="recursive")
+    """max |udot_recursive - udot_dense| / max |udot_dense|, and the dense udot: each from the
+    compiled right-hand side (Model.xdot) of the model forced onto that path, which the
+    kinematics of Omega, V on the support columns (evaluate_loads) and a solve on either path
+    (solve_udot) reproduce."""
+    out = {}
+    for path in ("dense", "recursive"):
+        m = forced(model, path)
+        xd = m.xdot(t, x, m.make_data(locked))[m.nq :]
+        assert np.array_equal(xd, m.udot(t, x, m.make_data(locked)))
+        ref = solve_udot(model, t, x, data=model.make_data(locked), path=path)
+        assert np.abs(xd - ref).max() <= REL * np.abs(ref).max()
+        out[path] = xd
+    ud, ur = out["dense"], out["recursive"]
     return np.abs(ur - ud).max() / np.abs(ud).max(), ud, ur
 
 
@@ -380,3 +400,43 @@ def test_mass_matrix_on_the_recursive_path_gives_the_kinetic_energy(n, joint):
     u = x[int(M.nq) :]
     ke = model.energy(x)["kinetic"]
     assert 0.5 * u @ Mm @ u == pytest.approx(ke, rel=1e-12)
+
+
+PENDULUM_FILE = """name: pendulum
+bodies:
+  bob: {{mass: 1.0, inertia: [0.001, 0.001, 0.001], cm: [0, 0, -1.0]}}
+joints:
+  pin: {{type: revolute, parent: world, child: bob, axis: [0, 1, 0], initial: {{q: [0.3], u: [0.2]}}}}
+forces:
+  g: {{type: gravity}}
+solver:
+  t_end: 0.1
+  dynamics: {dynamics}
+"""
+
+
+@pytest.mark.parametrize("setting,path", [("auto", "dense"), ("dense", "dense"), ("recursive", "recursive")])
+def test_model_file_solver_dynamics_sets_the_path(tmp_path, setting, path):
+    from kanemb.modelfile.loader import load_system
+
+    f = tmp_path / "pendulum.yaml"
+    f.write_text(PENDULUM_FILE.format(dynamics=setting))
+    model = load_system(str(f)).compile()
+    assert model.arrays.dyn_path == PATHS[path]
+    # the pendulum's own equation: theta'' = -(g / l) sin(theta) for a point mass at l (plus the
+    # bob's inertia about its CM): both paths give it to round-off
+    th = 0.3
+    expected = -1.0 * 9.80665 * 1.0 * np.sin(th) / (1.0 + 0.001)
+    assert model.udot(0.0, model.x0)[0] == pytest.approx(expected, rel=1e-13)
+
+
+def test_model_file_solver_dynamics_refuses_an_unknown_solver(tmp_path):
+    from kanemb.modelfile.loader import check_file
+
+    f = tmp_path / "pendulum.yaml"
+    f.write_text(PENDULUM_FILE.format(dynamics="sparse"))
+    msgs = check_file(str(f))
+    assert any(
+        "pendulum.yaml:10:" in m and "solver.dynamics" in m and "recursive" in m and "sparse" in m
+        for m in msgs
+    ), msgs

@@ -1,8 +1,9 @@
-"""The sympy.physics.mechanics oracles (tests/test_kane_vs_sympy.py, tests/oracles) run against the
-recursive path, forced: Model.udot is replaced by kanemb.kernels.recursive.solve_udot for the
-comparisons, which then check the recursive solver at the oracles' own tolerance (1e-10 relative)
-on the pendulum, the double pendulum and the 12-DoF payload-riser-canopy chain (free, universal,
-prismatic and ball joints in series, drag, joint spring)."""
+"""The sympy.physics.mechanics oracles (tests/test_kane_vs_sympy.py, tests/oracles) run against each
+solver path, forced: Model.udot is replaced by the udot of the same model compiled with
+`solver.dynamics: dense` or `recursive` (its compiled right-hand side), so the comparisons check
+both solvers at the oracles' own tolerance (1e-10 relative) on the pendulum, the double pendulum
+and the 12-DoF payload-riser-canopy chain (free, universal, prismatic and ball joints in series,
+drag, joint spring)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from kanemb.kernels.recursive import solve_udot
+from kanemb.kernels.dynamics import PATHS
 from kanemb.model import Model
 
 _PATH = Path(__file__).resolve().parents[1] / "test_kane_vs_sympy.py"
@@ -36,20 +37,29 @@ def sympy_oracles():
     }
 
 
-@pytest.fixture
-def recursive_udot(monkeypatch):
-    """Model.udot on the recursive path whatever the model's size; counts the calls."""
+@pytest.fixture(params=["dense", "recursive"])
+def forced_udot(request, monkeypatch):
+    """Model.udot on one path whatever the model's size; records the paths that ran."""
+    path = request.param
+    original = Model.udot
+    compiled = {}
     calls = []
 
     def udot(self, t, x, data=None):
-        calls.append(self.name)
-        return solve_udot(self, t, x, data=data, path="recursive")
+        if id(self) not in compiled:
+            s = self.system.copy()
+            s.set_solver(dynamics=path)
+            compiled[id(self)] = (self, s.compile())  # the model kept alive: ids stay unique
+        m = compiled[id(self)][1]
+        calls.append(int(m.arrays.dyn_path))
+        return original(m, t, x)
 
     monkeypatch.setattr(Model, "udot", udot)
-    return calls
+    return PATHS[path], calls
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_sympy_oracle_on_recursive_path(case, sympy_oracles, recursive_udot):
+def test_sympy_oracle_on_each_path(case, sympy_oracles, forced_udot):
+    path, calls = forced_udot
     getattr(tks, case)(sympy_oracles)
-    assert len(recursive_udot) >= 5  # the comparisons went through the recursive path
+    assert len(calls) >= 5 and set(calls) == {path}  # the comparisons went through that path
