@@ -34,6 +34,8 @@ whatever the model chose.
 
 from __future__ import annotations
 
+import numpy as np
+
 from kanemb.kernels import recursive
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.rotation import load33, rotate_tensor33
@@ -148,11 +150,12 @@ def assemble_dense(M, D):
         D.locked,
         D.Mm,
         D.rhs,
+        D.Zs,
         D.W,
     )
 
 
-@kernel
+@kernel(inline="always")
 def crba(
     link_parent,
     link_uadr,
@@ -178,18 +181,18 @@ def crba(
     locked,
     Mm,
     rhs,
+    S,
     W,
 ):
     """Kane's mass matrix and right-hand side by composite inertias (see the module docstring).
 
-    W: flat workspace of kanemb.kernels.recursive.workspace_size(nl) floats (per link Ic, 6x6
-    row-major, then hc, 6; the 6-vector carried up the tree in the scratch after them). Entries of
+    S (nu, 6): the joint columns packed (scratch). W: flat workspace of
+    kanemb.kernels.recursive.workspace_size(nl) floats (per link Ic, 6x6 row-major, then hc). Entries of
     Mm between speeds of different branches are never written (they are zero: make_data allocates
     Mm with zeros). A locked speed gets the identity row and column and a zero right-hand side.
     """
     nl = link_parent.shape[0]
     PL = 42
-    fs = PL * nl  # scratch: f (6)
     for k in range(nl):
         o = PL * k
         m = m_[k]
@@ -244,38 +247,51 @@ def crba(
                     W[o + 6 * i + j] += a_ij
                     t += a_ij * (ar[k, j] if j < 3 else alr[k, j - 3])
                 W[o + 36 + i] -= t
+    for k in range(nl):  # the joint columns S = [V; Omega], packed (a locked speed's column is zero)
+        ua = link_uadr[k]
+        for a in range(link_nu[k]):
+            c = ua + a
+            z = 0.0 if locked[c] else 1.0
+            S[c, 0], S[c, 1], S[c, 2] = z * Vp[k, 0, c], z * Vp[k, 1, c], z * Vp[k, 2, c]
+            S[c, 3], S[c, 4], S[c, 5] = z * Om[k, 0, c], z * Om[k, 1, c], z * Om[k, 2, c]
     for k in range(nl - 1, -1, -1):
         o = PL * k
         ua = link_uadr[k]
         nj = link_nu[k]
         for a in range(nj):
             col = ua + a
-            s0, s1, s2 = Vp[k, 0, col], Vp[k, 1, col], Vp[k, 2, col]
-            s3, s4, s5 = Om[k, 0, col], Om[k, 1, col], Om[k, 2, col]
+            s0, s1, s2, s3, s4, s5 = S[col, 0], S[col, 1], S[col, 2], S[col, 3], S[col, 4], S[col, 5]
             # f = Ic^T S_a, the 6-vector whose dot with the (carried) columns S_b gives M[a, b]
-            for i in range(6):
-                W[fs + i] = (W[o + i] * s0 + W[o + 6 + i] * s1 + W[o + 12 + i] * s2) + (
-                    W[o + 18 + i] * s3 + W[o + 24 + i] * s4 + W[o + 30 + i] * s5
+            f0 = (W[o] * s0 + W[o + 6] * s1 + W[o + 12] * s2) + (
+                W[o + 18] * s3 + W[o + 24] * s4 + W[o + 30] * s5
+            )
+            f1 = (W[o + 1] * s0 + W[o + 7] * s1 + W[o + 13] * s2) + (
+                W[o + 19] * s3 + W[o + 25] * s4 + W[o + 31] * s5
+            )
+            f2 = (W[o + 2] * s0 + W[o + 8] * s1 + W[o + 14] * s2) + (
+                W[o + 20] * s3 + W[o + 26] * s4 + W[o + 32] * s5
+            )
+            f3 = (W[o + 3] * s0 + W[o + 9] * s1 + W[o + 15] * s2) + (
+                W[o + 21] * s3 + W[o + 27] * s4 + W[o + 33] * s5
+            )
+            f4 = (W[o + 4] * s0 + W[o + 10] * s1 + W[o + 16] * s2) + (
+                W[o + 22] * s3 + W[o + 28] * s4 + W[o + 34] * s5
+            )
+            f5 = (W[o + 5] * s0 + W[o + 11] * s1 + W[o + 17] * s2) + (
+                W[o + 23] * s3 + W[o + 29] * s4 + W[o + 35] * s5
+            )
+            rhs[col] = Q[col] + (
+                (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
+                + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
+            )
+            for b in range(a + 1):
+                cb = ua + b
+                Mm[col, cb] = (f0 * S[cb, 0] + f1 * S[cb, 1] + f2 * S[cb, 2]) + (
+                    f3 * S[cb, 3] + f4 * S[cb, 4] + f5 * S[cb, 5]
                 )
-            f0, f1, f2, f3, f4, f5 = W[fs], W[fs + 1], W[fs + 2], W[fs + 3], W[fs + 4], W[fs + 5]
             if locked[col]:
                 rhs[col] = 0.0
                 Mm[col, col] = 1.0
-                for b in range(a):
-                    Mm[col, ua + b] = 0.0
-            else:
-                rhs[col] = Q[col] + (
-                    (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
-                    + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
-                )
-                for b in range(a + 1):
-                    cb = ua + b
-                    if locked[cb]:
-                        Mm[col, cb] = 0.0
-                    else:
-                        Mm[col, cb] = (f0 * Vp[k, 0, cb] + f1 * Vp[k, 1, cb] + f2 * Vp[k, 2, cb]) + (
-                            f3 * Om[k, 0, cb] + f4 * Om[k, 1, cb] + f5 * Om[k, 2, cb]
-                        )
             lk = k
             p = link_parent[k]
             while p >= 0:  # carry f to the parent's CM: [f; t] -> [f; t + (r_l - r_p) x f]
@@ -286,12 +302,9 @@ def crba(
                 up = link_uadr[p]
                 for b in range(link_nu[p]):
                     cb = up + b
-                    if locked[col] or locked[cb]:
-                        Mm[col, cb] = 0.0
-                    else:
-                        Mm[col, cb] = (f0 * Vp[p, 0, cb] + f1 * Vp[p, 1, cb] + f2 * Vp[p, 2, cb]) + (
-                            f3 * Om[p, 0, cb] + f4 * Om[p, 1, cb] + f5 * Om[p, 2, cb]
-                        )
+                    Mm[col, cb] = (f0 * S[cb, 0] + f1 * S[cb, 1] + f2 * S[cb, 2]) + (
+                        f3 * S[cb, 3] + f4 * S[cb, 4] + f5 * S[cb, 5]
+                    )
                 lk = p
                 p = link_parent[p]
         p = link_parent[k]
@@ -310,16 +323,17 @@ def crba(
 
 @kernel
 def ldl_solve(Mm, rhs, L, dofpar, out):
-    """Solve Mm out = rhs for SPD Mm by the factorisation Mm = L^T diag(d) L on the tree's
-    sparsity (L unit lower triangular, d on L's diagonal; no allocation). dofpar[a] is the speed
-    that precedes speed a on its path to the root (-1 at a root): row a of Mm and of L has entries at
-    dofpar[a], dofpar[dofpar[a]], ... only. Only those entries of Mm (lower triangle) are read.
-    Returns False if Mm is not positive definite.
+    """Solve Mm out = rhs for SPD Mm on the tree's sparsity (no allocation): dofpar[a] is the speed
+    that precedes speed a on its path to the root (-1 at a root), and row a of Mm has entries at
+    dofpar[a], dofpar[dofpar[a]], ... only (lower triangle; the others are not read). Mm is
+    factored as L^T diag(d) L, L unit lower triangular with the same sparsity (d on L's diagonal),
+    eliminating from the leaves so that no branch fills another (as MuJoCo factors its mass
+    matrix). False if Mm is not positive definite.
 
     >>> import numpy as np
     >>> Mm = np.array([[4.0, 0, 0], [1.0, 3.0, 0], [2.0, 0, 5.0]])  # lower triangle of a tree's matrix
-    >>> out = np.zeros(3)
-    >>> bool(ldl_solve(Mm, np.array([1.0, 2.0, 3.0]), np.zeros((3, 3)), np.array([-1, 0, 0]), out))
+    >>> out, par = np.zeros(3), np.array([-1, 0, 0])
+    >>> bool(ldl_solve(Mm, np.array([1.0, 2.0, 3.0]), np.zeros((3, 3)), par, out))
     True
     >>> full = np.tril(Mm) + np.tril(Mm, -1).T
     >>> bool(np.allclose(full @ out, [1.0, 2.0, 3.0], rtol=1e-15, atol=1e-15))
@@ -375,8 +389,6 @@ def speed_parents(link_parent, link_uadr, link_nu, sup_ptr, sup_idx):
     ...               np.array([0, 6, 15, 24]), np.r_[0:6, 0:9, 0:6, 9:12]).tolist()
     [-1, 0, 1, 2, 3, 4, 5, 6, 7, 5, 9, 10]
     """
-    import numpy as np
-
     nu = int(sum(int(n) for n in link_nu))
     par = np.full(nu, -1, dtype=np.int64)
     for k in range(len(link_parent)):

@@ -61,20 +61,97 @@ def workspace_size(nl):
 
 @kernel
 def add_shifted(W, src, dst, l0, l1, l2):
-    """W[dst] (6x6) += X^T W[src] X with X [v; w] = [v + w x l; w] (X^T [f; t] = [f; t + l x f])."""
-    # columns 3..5: M[:, 3:] = S[:, 3:] - S[:, :3] x l (row by row); then rows 3..5: += l x M[:3, col]
-    for i in range(6):
-        s0, s1, s2 = W[src + 6 * i], W[src + 6 * i + 1], W[src + 6 * i + 2]
-        W[src + 6 * i + 3] -= s1 * l2 - s2 * l1
-        W[src + 6 * i + 4] -= s2 * l0 - s0 * l2
-        W[src + 6 * i + 5] -= s0 * l1 - s1 * l0
-    for j in range(6):
-        f0, f1, f2 = W[src + j], W[src + 6 + j], W[src + 12 + j]
-        W[src + 18 + j] += l1 * f2 - l2 * f1
-        W[src + 24 + j] += l2 * f0 - l0 * f2
-        W[src + 30 + j] += l0 * f1 - l1 * f0
-    for i in range(36):
-        W[dst + i] += W[src + i]
+    """W[dst] (6x6, row-major) += X^T W[src] X with X [v; w] = [v + w x l; w]
+    (X^T [f; t] = [f; t + l x f]): in scalar locals, all loads before the stores. W[src] is not
+    changed."""
+    s00, s01, s02, s03, s04, s05 = W[src + 0], W[src + 1], W[src + 2], W[src + 3], W[src + 4], W[src + 5]
+    s10, s11, s12, s13, s14, s15 = W[src + 6], W[src + 7], W[src + 8], W[src + 9], W[src + 10], W[src + 11]
+    s20, s21, s22, s23, s24, s25 = (
+        W[src + 12],
+        W[src + 13],
+        W[src + 14],
+        W[src + 15],
+        W[src + 16],
+        W[src + 17],
+    )
+    s30, s31, s32, s33, s34, s35 = (
+        W[src + 18],
+        W[src + 19],
+        W[src + 20],
+        W[src + 21],
+        W[src + 22],
+        W[src + 23],
+    )
+    s40, s41, s42, s43, s44, s45 = (
+        W[src + 24],
+        W[src + 25],
+        W[src + 26],
+        W[src + 27],
+        W[src + 28],
+        W[src + 29],
+    )
+    s50, s51, s52, s53, s54, s55 = (
+        W[src + 30],
+        W[src + 31],
+        W[src + 32],
+        W[src + 33],
+        W[src + 34],
+        W[src + 35],
+    )
+    m03 = s03 - (s01 * l2 - s02 * l1)
+    m04 = s04 - (s02 * l0 - s00 * l2)
+    m05 = s05 - (s00 * l1 - s01 * l0)
+    m13 = s13 - (s11 * l2 - s12 * l1)
+    m14 = s14 - (s12 * l0 - s10 * l2)
+    m15 = s15 - (s10 * l1 - s11 * l0)
+    m23 = s23 - (s21 * l2 - s22 * l1)
+    m24 = s24 - (s22 * l0 - s20 * l2)
+    m25 = s25 - (s20 * l1 - s21 * l0)
+    m33 = s33 - (s31 * l2 - s32 * l1)
+    m34 = s34 - (s32 * l0 - s30 * l2)
+    m35 = s35 - (s30 * l1 - s31 * l0)
+    m43 = s43 - (s41 * l2 - s42 * l1)
+    m44 = s44 - (s42 * l0 - s40 * l2)
+    m45 = s45 - (s40 * l1 - s41 * l0)
+    m53 = s53 - (s51 * l2 - s52 * l1)
+    m54 = s54 - (s52 * l0 - s50 * l2)
+    m55 = s55 - (s50 * l1 - s51 * l0)
+    W[dst + 0] += s00
+    W[dst + 1] += s01
+    W[dst + 2] += s02
+    W[dst + 3] += m03
+    W[dst + 4] += m04
+    W[dst + 5] += m05
+    W[dst + 6] += s10
+    W[dst + 7] += s11
+    W[dst + 8] += s12
+    W[dst + 9] += m13
+    W[dst + 10] += m14
+    W[dst + 11] += m15
+    W[dst + 12] += s20
+    W[dst + 13] += s21
+    W[dst + 14] += s22
+    W[dst + 15] += m23
+    W[dst + 16] += m24
+    W[dst + 17] += m25
+    W[dst + 18] += s30 + (l1 * s20 - l2 * s10)
+    W[dst + 24] += s40 + (l2 * s00 - l0 * s20)
+    W[dst + 30] += s50 + (l0 * s10 - l1 * s00)
+    W[dst + 19] += s31 + (l1 * s21 - l2 * s11)
+    W[dst + 25] += s41 + (l2 * s01 - l0 * s21)
+    W[dst + 31] += s51 + (l0 * s11 - l1 * s01)
+    W[dst + 20] += s32 + (l1 * s22 - l2 * s12)
+    W[dst + 26] += s42 + (l2 * s02 - l0 * s22)
+    W[dst + 32] += s52 + (l0 * s12 - l1 * s02)
+    W[dst + 21] += m33 + (l1 * m23 - l2 * m13)
+    W[dst + 27] += m43 + (l2 * m03 - l0 * m23)
+    W[dst + 33] += m53 + (l0 * m13 - l1 * m03)
+    W[dst + 22] += m34 + (l1 * m24 - l2 * m14)
+    W[dst + 28] += m44 + (l2 * m04 - l0 * m24)
+    W[dst + 34] += m54 + (l0 * m14 - l1 * m04)
+    W[dst + 23] += m35 + (l1 * m25 - l2 * m15)
+    W[dst + 29] += m45 + (l2 * m05 - l0 * m25)
+    W[dst + 35] += m55 + (l0 * m15 - l1 * m05)
 
 
 @kernel

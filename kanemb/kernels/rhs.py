@@ -43,6 +43,7 @@ def make_data(M, locked=None, nchan=None) -> DataArrays:
             fam_arrays[o.field] = np.zeros((n, o.width))
         for w in fam.work:
             fam_arrays[w.field] = np.full((n,) if w.cols is None else (n, w.cols), w.fill)
+    dofpar = speed_parents(M.link_parent, M.link_uadr, M.link_nu, M.sup_ptr, M.sup_idx)
     return DataArrays(
         R=np.zeros((nl, 3, 3)),
         r=np.zeros((nl, 3)),
@@ -74,7 +75,7 @@ def make_data(M, locked=None, nchan=None) -> DataArrays:
         t6=np.zeros(6),
         g=np.zeros(3),
         W=np.zeros(workspace_size(nl)),
-        dofpar=speed_parents(M.link_parent, M.link_uadr, M.link_nu, M.sup_ptr, M.sup_idx),
+        dofpar=dofpar,
         xd=np.zeros(int(M.nq) + nu),
         **fam_arrays,
     )
