@@ -45,16 +45,20 @@ PATH_DENSE = 0
 PATH_RECURSIVE = 1
 PATHS = {"dense": PATH_DENSE, "recursive": PATH_RECURSIVE}
 
-# Cost model of the two solvers [ns] (kinematics + solve, the part that differs between them): a fit
-# to the minimum times of revolute and ball chains of 3-100 links and rigid clusters of 2-8 canopies
-# on a shared 2-core machine (benchmarks/scaling.py, figures in benchmarks/README.md).
-# dense = per link + per (speed, ancestor-or-own speed) pair + per factorisation multiply-add;
-# recursive = per link + per speed. Only which estimate is smaller matters: it decides the path.
-DENSE_PER_LINK = 60.0
-DENSE_PER_PAIR = 2.0
-DENSE_PER_FACTOR = 0.5
-RECURSIVE_PER_LINK = 120.0
-RECURSIVE_PER_SPEED = 60.0
+# Cost model of the right-hand side on each path [ns]: a non-negative least-squares fit (relative
+# residuals) to the minimum RHS times, each path forced, of revolute chains of 3-100 links, ball
+# chains of 3-50, rigid clusters of 1-8 canopies and the rigid 12-DoF chain, on a shared 2-core
+# machine (benchmarks/scaling.py, figures in benchmarks/README.md). dense = constant + per link +
+# per multiply-add of the factorisation (sum over speeds of depth (depth - 1) / 2, nu^3 / 6 on a
+# chain); recursive = constant + per link + per speed. Only which estimate is smaller matters: it
+# decides the path (it picked the faster one at every size measured but the revolute chain of 20,
+# where the two differ by 1 %).
+DENSE_CONST = 309.0
+DENSE_PER_LINK = 135.0
+DENSE_PER_FACTOR = 1.74
+RECURSIVE_CONST = 85.0
+RECURSIVE_PER_LINK = 176.0
+RECURSIVE_PER_SPEED = 78.0
 
 
 def choose_path(setting: str, sup_ptr, link_nu, nu: int) -> int:
@@ -108,17 +112,15 @@ def use_recursive(sup_ptr, link_nu, nu):
     nl = link_nu.shape[0]
     if nu < 2:
         return False
-    pairs = 0
     factor = 0
     for k in range(nl):
         ns = sup_ptr[k + 1] - sup_ptr[k]
         nj = link_nu[k]
-        for j in range(nj):  # speed ns - nj + j has that many ancestors-or-self
+        for j in range(nj):  # speed j of link k has d speeds on its path to the root, itself included
             d = ns - nj + j + 1
-            pairs += d
             factor += d * (d - 1) // 2
-    dense = DENSE_PER_LINK * nl + DENSE_PER_PAIR * pairs + DENSE_PER_FACTOR * factor
-    return dense > RECURSIVE_PER_LINK * nl + RECURSIVE_PER_SPEED * nu
+    dense = DENSE_CONST + DENSE_PER_LINK * nl + DENSE_PER_FACTOR * factor
+    return dense > RECURSIVE_CONST + RECURSIVE_PER_LINK * nl + RECURSIVE_PER_SPEED * nu
 
 
 @kernel(inline="always")
@@ -380,7 +382,7 @@ def ldl_solve(Mm, rhs, L, dofpar, out):
 
 
 def speed_parents(link_parent, link_uadr, link_nu, sup_ptr, sup_idx):
-    """dofpar of `ldl_solve` for a model's links: the speed before each speed on its path to the
+    """The parent speed of every speed (`ldl_solve`'s dofpar): the speed before each speed on its path to the
     root (the previous speed of the same joint, else the last speed of the nearest ancestor joint
     that has speeds; -1 for none).
 
