@@ -82,8 +82,8 @@ def choose_path(setting: str, sup_ptr, link_nu, nu: int) -> int:
 @kernel(inline="always")
 def solve(M, D):
     """D.udot from the kinematics (joint columns) and loads in D, on the path the model chose
-    (M.dyn_path). False if the mass matrix is not positive definite; then D.Mm's diagonal holds
-    zero (or less) for the speed found singular (kanemb.model.raise_singular names its joint)."""
+    (M.dyn_path). False if the mass matrix is not positive definite (kanemb.model.raise_singular
+    then names the joint of a speed that moves no mass, from the diagonal left in D.Mm)."""
     if M.dyn_path == PATH_RECURSIVE:
         return recursive.solve(M, D, D.W)
     assemble_dense(M, D)
@@ -157,7 +157,7 @@ def assemble_dense(M, D):
     )
 
 
-@kernel(inline="always")
+@kernel
 def crba(
     link_parent,
     link_uadr,
