@@ -188,7 +188,7 @@ def aba(
     """udot from the loads and kinematics in the Data arrays by the articulated-body recursion.
 
     Returns False when a joint's articulated inertia D is not positive definite (the same systems the
-    dense Cholesky rejects); Mdiag[a, a] receives D's diagonal for every speed a (1 for locked
+    dense factorisation rejects); Mdiag[a, a] receives D's diagonal for every speed a (1 for locked
     speeds), and on failure 0 for the speed found singular and 1 for all others, so that a caller
     can name its joint (kanemb.model.raise_singular reads that diagonal).
     """
