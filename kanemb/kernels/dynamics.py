@@ -38,6 +38,7 @@ import numpy as np
 
 from kanemb.kernels import recursive
 from kanemb.kernels.jit import kernel
+from kanemb.kernels.recursive import idot_w
 from kanemb.kernels.rotation import load33, rotate_tensor33
 
 # Values of M.dyn_path (ModelArrays): which solver the compiled right-hand side runs.
@@ -206,37 +207,20 @@ def crba(
         I00, I01, I02, I10, I11, I12, I20, I21, I22 = rotate_tensor33(
             R00, R01, R02, R10, R11, R12, R20, R21, R22, Ib[k]
         )
-        d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotate_tensor33(
-            R00, R01, R02, R10, R11, R12, R20, R21, R22, Idot[k]
-        )
         w0, w1, w2 = w[k, 0], w[k, 1], w[k, 2]
         Iw0 = I00 * w0 + I01 * w1 + I02 * w2
         Iw1 = I10 * w0 + I11 * w1 + I12 * w2
         Iw2 = I20 * w0 + I21 * w1 + I22 * w2
+        idw0, idw1, idw2 = idot_w(R00, R01, R02, R10, R11, R12, R20, R21, R22, Idot[k], w0, w1, w2)
         al0, al1, al2 = alr[k, 0], alr[k, 1], alr[k, 2]
         ar0, ar1, ar2 = ar[k, 0], ar[k, 1], ar[k, 2]
         md = mdot_[k]
         W[o + 36] = F[k, 0] - m * ar0 + md * (vexch[k, 0] - v[k, 0])
         W[o + 37] = F[k, 1] - m * ar1 + md * (vexch[k, 1] - v[k, 1])
         W[o + 38] = F[k, 2] - m * ar2 + md * (vexch[k, 2] - v[k, 2])
-        W[o + 39] = (
-            T[k, 0]
-            - (I00 * al0 + I01 * al1 + I02 * al2)
-            - (d00 * w0 + d01 * w1 + d02 * w2)
-            - (w1 * Iw2 - w2 * Iw1)
-        )
-        W[o + 40] = (
-            T[k, 1]
-            - (I10 * al0 + I11 * al1 + I12 * al2)
-            - (d10 * w0 + d11 * w1 + d12 * w2)
-            - (w2 * Iw0 - w0 * Iw2)
-        )
-        W[o + 41] = (
-            T[k, 2]
-            - (I20 * al0 + I21 * al1 + I22 * al2)
-            - (d20 * w0 + d21 * w1 + d22 * w2)
-            - (w0 * Iw1 - w1 * Iw0)
-        )
+        W[o + 39] = T[k, 0] - (I00 * al0 + I01 * al1 + I02 * al2) - idw0 - (w1 * Iw2 - w2 * Iw1)
+        W[o + 40] = T[k, 1] - (I10 * al0 + I11 * al1 + I12 * al2) - idw1 - (w2 * Iw0 - w0 * Iw2)
+        W[o + 41] = T[k, 2] - (I20 * al0 + I21 * al1 + I22 * al2) - idw2 - (w0 * Iw1 - w1 * Iw0)
         W[o], W[o + 7], W[o + 14] = m, m, m
         W[o + 21], W[o + 22], W[o + 23] = I00, I01, I02
         W[o + 27], W[o + 28], W[o + 29] = I10, I11, I12

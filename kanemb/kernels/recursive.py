@@ -60,6 +60,30 @@ def workspace_size(nl):
 
 
 @kernel
+def idot_w(r00, r01, r02, r10, r11, r12, r20, r21, r22, Idot, w0, w1, w2):
+    """Idot_N w = R (Idot (R^T w)) for a body-axes inertia rate Idot (3, 3) [kg m^2/s] and an
+    inertial w: zero without work when Idot is zero (a body whose mass does not change)."""
+    zero = True
+    for i in range(3):
+        for j in range(3):
+            if Idot[i, j] != 0.0:
+                zero = False
+    if zero:
+        return 0.0, 0.0, 0.0
+    b0 = r00 * w0 + r10 * w1 + r20 * w2
+    b1 = r01 * w0 + r11 * w1 + r21 * w2
+    b2 = r02 * w0 + r12 * w1 + r22 * w2
+    y0 = Idot[0, 0] * b0 + Idot[0, 1] * b1 + Idot[0, 2] * b2
+    y1 = Idot[1, 0] * b0 + Idot[1, 1] * b1 + Idot[1, 2] * b2
+    y2 = Idot[2, 0] * b0 + Idot[2, 1] * b1 + Idot[2, 2] * b2
+    return (
+        r00 * y0 + r01 * y1 + r02 * y2,
+        r10 * y0 + r11 * y1 + r12 * y2,
+        r20 * y0 + r21 * y1 + r22 * y2,
+    )
+
+
+@kernel
 def add_shifted(W, src, dst, l0, l1, l2):
     """W[dst] (6x6, row-major) += X^T W[src] X with X [v; w] = [v + w x l; w]
     (X^T [f; t] = [f; t + l x f]): in scalar locals, all loads before the stores. W[src] is not
@@ -207,20 +231,18 @@ def aba(
         I00, I01, I02, I10, I11, I12, I20, I21, I22 = rotate_tensor33(
             R00, R01, R02, R10, R11, R12, R20, R21, R22, Ib[k]
         )
-        d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotate_tensor33(
-            R00, R01, R02, R10, R11, R12, R20, R21, R22, Idot[k]
-        )
         w0, w1, w2 = w[k, 0], w[k, 1], w[k, 2]
         Iw0 = I00 * w0 + I01 * w1 + I02 * w2
         Iw1 = I10 * w0 + I11 * w1 + I12 * w2
         Iw2 = I20 * w0 + I21 * w1 + I22 * w2
+        idw0, idw1, idw2 = idot_w(R00, R01, R02, R10, R11, R12, R20, R21, R22, Idot[k], w0, w1, w2)
         md = mdot_[k]
         W[o + 36] = -(F[k, 0] + md * (vexch[k, 0] - v[k, 0]))
         W[o + 37] = -(F[k, 1] + md * (vexch[k, 1] - v[k, 1]))
         W[o + 38] = -(F[k, 2] + md * (vexch[k, 2] - v[k, 2]))
-        W[o + 39] = -(T[k, 0] - (d00 * w0 + d01 * w1 + d02 * w2) - (w1 * Iw2 - w2 * Iw1))
-        W[o + 40] = -(T[k, 1] - (d10 * w0 + d11 * w1 + d12 * w2) - (w2 * Iw0 - w0 * Iw2))
-        W[o + 41] = -(T[k, 2] - (d20 * w0 + d21 * w1 + d22 * w2) - (w0 * Iw1 - w1 * Iw0))
+        W[o + 39] = -(T[k, 0] - idw0 - (w1 * Iw2 - w2 * Iw1))
+        W[o + 40] = -(T[k, 1] - idw1 - (w2 * Iw0 - w0 * Iw2))
+        W[o + 41] = -(T[k, 2] - idw2 - (w0 * Iw1 - w1 * Iw0))
         for i in range(36):
             W[o + i] = 0.0
         W[o], W[o + 7], W[o + 14] = m, m, m
