@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import kanemb as kb
 from kanemb.kernels.dynamics import ldl_solve, solve_dense, speed_parents
 from kanemb.kernels.rhs import evaluate_loads
 from kanemb.parachute.prps import prps_system
@@ -51,6 +52,16 @@ def _formulation(model, D):
     return Mm, rhs
 
 
+def _burning_cluster():
+    s = tree_cluster(3).system
+    s.add_force(
+        kb.forces.MassFlow(
+            "burn", body="payload", mdot=-2.0, duration=10.0, exit_velocity=[0, 300.0, -1000.0]
+        )
+    )
+    return s.compile()
+
+
 CASES = {
     "revolute chain": lambda: chain(7, "revolute", seed=21),
     "ball chain": lambda: chain(5, "ball", seed=22),
@@ -59,6 +70,7 @@ CASES = {
         open_at_start=False, t_line_stretch=0.0
     ).compile(),
     "cluster of 3 (tree)": lambda: tree_cluster(3),
+    "cluster of 3 with a mass flow (Idot, mdot)": lambda: _burning_cluster(),
 }
 
 
@@ -66,12 +78,13 @@ CASES = {
 def test_assembly_on_the_tree_is_the_documented_sum(name):
     model = CASES[name]()
     rng = np.random.default_rng(31)
-    seen_added = False
+    seen_added = seen_idot = False
     for t in (0.3, 1.5, 4.0):
         x = randomize(model, rng, speed=0.5)
         D = model.make_data()
         evaluate_loads(t, x, model.arrays, D)
         seen_added |= bool(np.abs(D.A).max() > 0.0)
+        seen_idot |= bool(np.abs(D.Idot).max() > 0.0 and np.abs(D.w).max() > 0.0)
         Mref, rref = _formulation(model, D)
         assert solve_dense(model.arrays, D)
         low = np.tril(D.Mm)
@@ -83,6 +96,8 @@ def test_assembly_on_the_tree_is_the_documented_sum(name):
         assert np.abs(Mref @ D.udot - rref).max() <= 1e-11 * max(np.abs(rref).max(), 1.0), name
     if name.startswith("PRPS"):
         assert seen_added
+    if "mass flow" in name:
+        assert seen_idot
 
 
 def test_factorisation_on_a_random_tree_matches_numpy():
