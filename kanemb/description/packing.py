@@ -27,9 +27,9 @@ from kanemb.description.environment_array import pack_environment
 from kanemb.description.errors import ModelError, did_you_mean
 from kanemb.description.joint import JOINT_TYPE_CODE
 from kanemb.description.rotations import rotation_matrix
+from kanemb.description.solver_paths import choose_path
 from kanemb.forces.base import CompileContext
 from kanemb.forces.registry import FAMILIES, OUTPUT_SLOT
-from kanemb.kernels.dynamics import choose_path
 
 _LINK_FIELDS = (
     "nq nu link_parent link_type link_qadr link_uadr link_nq link_nu link_sp link_Rpf link_sc link_Rcf "

@@ -20,7 +20,15 @@ _EXACT = {
     "kanemb.compile": "model",
     "kanemb.parachute.fill": "simulate",
 }
-for _m in ("errors", "params", "joint_types", "environment_tables", "environment_array", "rotations"):
+for _m in (
+    "errors",
+    "params",
+    "joint_types",
+    "environment_tables",
+    "environment_array",
+    "rotations",
+    "solver_paths",
+):
     _EXACT[f"kanemb.description.{_m}"] = "tables"
 for _m in ("base", "family", "registry", "python_force"):
     _EXACT[f"kanemb.forces.{_m}"] = "tables"
