@@ -44,8 +44,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.rotation import load33, rotate_tensor33
 
@@ -469,29 +467,3 @@ def solve(M, D, W):
 def solve_entry(M, D, W):
     """Compiled entry point of `solve` (tests and benchmarks force the recursive path through it)."""
     return solve(M, D, W)
-
-
-def solve_udot(model, t, x, data=None, workspace=None, path="recursive") -> np.ndarray:
-    """Generalized accelerations of `model` at (t [s], x) by one path, whatever size the model is
-    (Model.udot chooses the path itself): path "recursive" (this module) or "dense" (the assembled
-    mass matrix, kanemb.kernels.dynamics.solve_dense). The loads are those `Model.udot` applies."""
-    from kanemb.kernels.dynamics import solve_dense
-    from kanemb.kernels.rhs import evaluate_loads
-
-    if path not in ("recursive", "dense"):
-        raise ValueError(f"path must be 'recursive' or 'dense', not {path!r}")
-
-    D = data if data is not None else model.make_data()
-    W = workspace if workspace is not None else np.zeros(workspace_size(D.m.shape[0]))
-    x = np.ascontiguousarray(x, dtype=float)
-    evaluate_loads(float(t), x, model.arrays, D)
-    if model.python_loads:
-        from kanemb.forces.python_force import add_python_loads
-
-        add_python_loads(model.python_loads, float(t), D)
-    ok = solve_entry(model.arrays, D, W) if path == "recursive" else solve_dense(model.arrays, D)
-    if not ok:
-        from kanemb.model import raise_singular
-
-        raise_singular(model, D)
-    return D.udot.copy()

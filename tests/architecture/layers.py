@@ -67,11 +67,6 @@ UPWARD_ENTRIES = {
         "kanemb.description.system",
         "kanemb.model.compile",
     ): "System.compile: the description's one entry into the model layer",
-    (
-        "kanemb.kernels.recursive",
-        "kanemb.model",
-    ): "solve_udot: a Model-level test and benchmark helper kept beside the recursion",
-    ("kanemb.kernels.recursive", "kanemb.forces.python_force"): "solve_udot applies a Model's Python loads",
 }
 
 

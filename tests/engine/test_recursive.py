@@ -14,7 +14,8 @@ import pytest
 
 import kanemb as kb
 from kanemb.kernels.dynamics import PATHS, use_recursive
-from kanemb.kernels.recursive import solve_udot, workspace_size
+from kanemb.kernels.recursive import workspace_size
+from kanemb.model.paths import solve_udot
 from kanemb.parachute.prps import add_riser_canopy, prps_system
 
 REL = 1e-12
