@@ -30,6 +30,7 @@ kinematics of the right-hand side form in O(links) (kanemb.kernels.kinematics, f
 for IA S, `Lf` (nu, 6) for the Cholesky factor of each joint's D, `uj` (nu) for u.
 
 >>> import kanemb as kb, numpy as np
+>>> from kanemb.model.paths import solve_udot  # the recursive path forced, from the model layer
 >>> s = kb.System("pendulum")
 >>> s.add_body(kb.Body("bob", mass=1.0, inertia=[1e-3, 1e-3, 1e-3], cm=[0.0, 0.0, -1.0]))
 >>> s.add_joint(kb.Joint("pin", type="revolute", parent="world", child="bob", axis=[0, 1, 0]))
