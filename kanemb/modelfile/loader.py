@@ -543,7 +543,7 @@ def _check_event_actions(doc, norm, P, infos):
                         )
 
 
-def _resolve(path, overrides, allow_outside, allow_python=False):
+def _resolve(path, overrides, allow_outside, allow_python=False, resolved_text=True):
     P = Problems()
     path = os.fspath(path)
     root = os.path.dirname(os.path.realpath(path))
@@ -579,7 +579,7 @@ def _resolve(path, overrides, allow_outside, allow_python=False):
             params[k] = top_scope.get(k)
         except (ExprError, UnitError):
             pass
-    text = _dump(norm, params)
+    text = _dump(norm, params) if resolved_text else ""
     h = hashlib.sha256()
     for _name, raw in ctx.files:
         h.update(hashlib.sha256(raw).digest())
@@ -606,6 +606,7 @@ def load_system(
     overrides: dict | list[str] | None = None,
     allow_outside: bool = False,
     allow_python: bool = False,
+    resolved_text: bool = True,
 ):
     """Load a YAML model file into a validated kanemb.System.
 
@@ -613,9 +614,13 @@ def load_system(
     allow_outside: allow includes outside the top model's folder tree.
     allow_python: import the 'module:function' names of python_force items (importing runs code);
     without it they stay unimported and a run of the model fails before its first step.
+    resolved_text: write the fully resolved model as YAML into ``system.source_text`` (what a
+    results file stores as ``model_text``); False leaves it empty and saves that serialisation
+    (about half the load time of the PRPS drop), for callers that never write a results file, such
+    as the runs of a study. ``source_hash`` is set either way.
     Raises ModelError whose .errors lists every problem as '<file>:<line>:<col>: <key.path>: <message>'.
     """
-    return _resolve(path, overrides, allow_outside, allow_python)
+    return _resolve(path, overrides, allow_outside, allow_python, resolved_text)
 
 
 def check_file(path, overrides=None, allow_outside: bool = False) -> list[str]:

@@ -41,6 +41,7 @@ _STATUS_TEXT = {
 
 
 ENVIRONMENT_SERIES = (("/environment/wind", (3,), "m/s"), ("/environment/density", (), "kg/m^3"))
+_ENVIRONMENT_PATHS = frozenset(p for p, _t, _u in ENVIRONMENT_SERIES)
 
 
 def environment_series(model, time, data) -> dict:
@@ -56,18 +57,46 @@ def environment_series(model, time, data) -> dict:
     return {"/environment/wind": wind, "/environment/density": rho}
 
 
+def series_read_by(specs) -> set[str]:
+    """The recorded series paths ('/bodies/payload/velocity', ...) that the channel specs read.
+
+    A spec reads its series (a component such as ``[2]`` or ``[norm]`` reads the whole series) and,
+    for an alias (``<body>/altitude``, ``speed``, ``descent_rate``), the series it is computed from.
+
+    >>> sorted(series_read_by(["forces/main/force[norm]", "bodies/payload/descent_rate"]))
+    ['/bodies/payload/descent_rate', '/bodies/payload/velocity', '/forces/main/force']
+    """
+    from kanemb.results.reader import _ALIASES  # the alias table the channels are read with
+
+    out = set()
+    for spec in specs:
+        path = str(spec).strip().split("[", 1)[0].strip().strip("/")
+        out.add("/" + path)
+        parent, _, leaf = path.rpartition("/")
+        if leaf in _ALIASES:
+            out.add(f"/{parent}/{_ALIASES[leaf][0]}")
+    return out
+
+
 class _Sink:
     """Forwards rows to an optional Recorder; keeps them in memory only when asked (no output file).
 
     ``max_bytes`` bounds what a run records (``output.max_size``): past it the run fails with a message
     that says how to raise the limit, so neither memory nor disk grows without bound.
+
+    ``wanted`` (a set of series paths, or None for all): without a Recorder, only these series are
+    split out of the rows and kept (the derived and environment series are computed only when one of
+    them is wanted); the size limit still counts every declared series, so a run fails or passes the
+    limit as it does when everything is kept.
     """
 
-    def __init__(self, recorder, keep: bool = True, max_bytes: float = math.inf):
+    def __init__(self, recorder, keep: bool = True, max_bytes: float = math.inf, wanted=None):
         self.recorder = recorder
         self.keep = keep
         self.max_bytes = max_bytes
+        self.wanted = None if (wanted is None or recorder is not None) else frozenset(wanted)
         self.bytes = 0
+        self._row_bytes = None
         self.time = []
         self.series: dict[str, list] = {}
         self.units: dict[str, object] = {}
@@ -75,6 +104,7 @@ class _Sink:
         self.nrows = 0
         self.last_time = -math.inf
         self.events = []
+        self._derived = frozenset()
 
     def _declare(self, path, tail, unit, attrs=None):
         """A series that starts now: earlier rows read NaN."""
@@ -82,20 +112,25 @@ class _Sink:
             return
         self.shapes[path] = tail
         self.units[path] = unit
-        if self.keep:
+        self._row_bytes = None
+        if self.keep and (self.wanted is None or path in self.wanted):
             self.series[path] = [np.full((self.nrows,) + tail, np.nan)] if self.nrows else []
-        else:
+        elif not self.keep:
             self.series[path] = []
         if self.recorder is not None:
             self.recorder.declare(path, tail, unit, attrs)
 
     def row_bytes(self) -> int:
         """Bytes one recorded row takes (float64 time and every declared series)."""
-        return 8 * (1 + sum(int(np.prod(t)) if t else 1 for t in self.shapes.values()))
+        if self._row_bytes is None:
+            self._row_bytes = 8 * (1 + sum(int(np.prod(t)) if t else 1 for t in self.shapes.values()))
+        return self._row_bytes
 
     def declare(self, model, layout):
 
-        for path, tail, unit in list(derived.declare(model)) + list(ENVIRONMENT_SERIES):
+        derived_series = list(derived.declare(model))
+        self._derived = frozenset(p for p, _t, _u in derived_series)
+        for path, tail, unit in derived_series + list(ENVIRONMENT_SERIES):
             self._declare(path, tail, unit)
         for path, _c, w, unit in layout:
             if path in self.shapes:
@@ -119,15 +154,26 @@ class _Sink:
                 f"output.max_size = {self.max_bytes / 1e6:g} MB; raise output.max_size (MB) or "
                 "output.interval, or shorten the run"
             )
+        wanted = self.wanted
+        want_derived = wanted is None or not wanted.isdisjoint(self._derived)
+        want_env = wanted is None or not wanted.isdisjoint(_ENVIRONMENT_PATHS)
+        need = None
+        if not want_derived:  # the derived series read any item's series: split all out if wanted
+            need = set(wanted)
+            if want_env:
+                need.add(f"/bodies/{model.body_names[0]}/position")
         data = {}
         for path, c, w, _unit in layout:
-            tail = self.shapes[path]
-            data[path] = rows[:, c : c + w].reshape((n,) + tail).copy()
-        data.update(derived.compute(model, data))
-        data.update(environment_series(model, rows[:, 0], data))
+            if need is None or path in need:
+                data[path] = rows[:, c : c + w].reshape((n,) + self.shapes[path]).copy()
+        if want_derived:
+            data.update(derived.compute(model, data))
+        if want_env:
+            data.update(environment_series(model, rows[:, 0], data))
         if self.keep:
-            for path in self.series:
-                self.series[path].append(data.get(path, np.full((n,) + self.shapes[path], np.nan)))
+            for path, parts in self.series.items():
+                got = data.get(path)
+                parts.append(got if got is not None else np.full((n,) + self.shapes[path], np.nan))
             self.time.append(rows[:, 0].copy())
         self.nrows += n
         self.last_time = float(rows[-1, 0])
@@ -172,12 +218,18 @@ def group_attrs_of(model) -> dict:
     return ga
 
 
+#: Sample rows one integrator call's buffer holds at most unless a step needs more (the buffer is also
+#: bounded by BUFFER_BYTES).
+BUFFER_ROWS = 8192
+
 #: Wall-clock seconds one call of the compiled integrator may take before it returns to Python, so
 #: that flushing, progress and signals (Ctrl-C, SIGTERM) work whatever the step size.
 SLICE_SECONDS = 0.25
 
 
-def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=False, **overrides):
+def simulate(
+    model, t_end=None, x0=None, output=None, progress=None, overwrite=False, channels=None, **overrides
+):
     """Run `model` from x0 to t_end [s]; see Model.simulate. Returns a kanemb.results Results object.
 
     With ``output`` the samples are streamed to that HDF5 file and not kept in memory; the returned
@@ -186,6 +238,11 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
     (an output larger than ``output.max_size``, more samples per step than a buffer holds) raise
     ModelError before anything is simulated or written; an unusable output path raises
     ``kanemb.results.recorder.OutputPathError`` (a ValueError).
+
+    ``channels`` (channel specs, e.g. ``["forces/riser/tension", "bodies/payload/altitude"]``):
+    without ``output``, the returned Results holds only the series these read, plus the time and the
+    events, with the same values as a full recording (what a study's outputs need, without the copies
+    of everything else). None keeps every series. Ignored with ``output``: a file records everything.
 
     Raises SimulationError (with `.result` holding what was computed, or None) if the run fails for
     any reason, KeyboardInterrupt if it was interrupted; in both cases the file says so in its
@@ -227,7 +284,8 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
             overwrite=overwrite,
         )
     max_bytes = float(model.output.get("max_size", math.inf)) * 1e6
-    sink = _Sink(recorder, keep=output is None, max_bytes=max_bytes)
+    wanted = None if channels is None else series_read_by(channels)
+    sink = _Sink(recorder, keep=output is None, max_bytes=max_bytes, wanted=wanted)
     gattrs = {}
     wall0 = _time.perf_counter()
     stats_total = {"steps": 0, "rejected": 0, "evaluations": 0, "segments": 0, "events": 0}
@@ -245,15 +303,18 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
         pending = None  # after an event: names of the events that were armed when it fired
         flushed_once = False
         resume = False
+        declared = None  # the model whose series and group attributes are declared
         while True:
-            layout, ncol = row_layout(model)
-            sink.declare(model, layout)
-            ga = group_attrs_of(model)
-            for g, a in ga.items():
-                if g not in gattrs:
-                    gattrs[g] = a
-                    if recorder is not None:
-                        recorder.set_group_attrs(g, a)
+            if model is not declared:
+                layout, ncol = row_layout(model)
+                sink.declare(model, layout)
+                ga = group_attrs_of(model)
+                for g, a in ga.items():
+                    if g not in gattrs:
+                        gattrs[g] = a
+                        if recorder is not None:
+                            recorder.set_group_attrs(g, a)
+                declared = model
             if recorder is not None and not flushed_once:
                 # SWMR from the start: a kill -9 at any time leaves a readable file
                 recorder.flush()
@@ -305,7 +366,10 @@ def simulate(model, t_end=None, x0=None, output=None, progress=None, overwrite=F
                 hmax = min(hmax, out_dt * (rows_max // 4 - 3))
             reserve = int(hmax / out_dt) + 3
             if not resume:
-                buf = np.zeros((min(rows_max, max(512, 4 * reserve)), ncol))
+                # room for the segment's samples (up to BUFFER_ROWS), so that a long segment is not
+                # cut into many calls, each with its Python work between them
+                expect = min(BUFFER_ROWS, int(min((t_stop - t) / out_dt, 1e9)) + reserve + 2)
+                buf = np.zeros((min(rows_max, max(512, 4 * reserve, expect)), ncol))
                 W = np.zeros((I.work_rows(method, model.nq + model.nu), model.nq + model.nu))
             st = np.zeros(6, dtype=np.int64)
             st[5] = 1 if resume else 0

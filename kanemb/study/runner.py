@@ -1,8 +1,12 @@
 """Running a study: one run (`run_one`, what a worker executes), and the sweep over all runs on a local
 process pool or a Dask distributed cluster (`run_study`).
 
-The model source is pluggable (`build_model`): a YAML model (`base:`, loaded with kanemb.load_model and
-the run's parameters as overrides) or a factory ``module:function`` called with the parameter dict.
+The model source is pluggable (`build_model`): a YAML model (`base:`, loaded with
+kanemb.modelfile.loader.load_system and the run's parameters as overrides) or a factory
+``module:function`` called with the parameter dict.
+
+A run records in memory only the series its outputs read (``channels=`` of
+kanemb.simulate.run.simulate), unless the study keeps trajectories.
 
 Workers: the local pool is a ``concurrent.futures.ProcessPoolExecutor`` with the spawn start method
 (safe with numba and threads); its processes live for the whole sweep, so each compiles or loads the
@@ -28,8 +32,8 @@ import sys
 import time
 import traceback
 
-import kanemb
 from kanemb.description.errors import ModelError, SimulationError
+from kanemb.modelfile.loader import load_system
 from kanemb.study.spec import Study, StudyError
 from kanemb.study.store import StudyStore
 
@@ -55,14 +59,18 @@ def resolve_factory(spec: str):
 
 
 def build_model(study: Study, inputs: dict):
-    """The compiled Model of one run: the study's fixed overrides, then the run's parameter values."""
+    """The compiled Model of one run: the study's fixed overrides, then the run's parameter values.
+
+    A YAML model is loaded without its resolved-model text (``Model.source_text`` is empty): the
+    runs of a study keep their Results in memory and never write it."""
     params = dict(study.overrides)
     params.update(inputs)
     kind, src = study.source
     if kind == "factory":
         model = resolve_factory(src)(params)
     else:
-        model = kanemb.load_model(src, overrides=params)
+        # no resolved-model YAML per run: a run's Results stay in memory, no file stores model_text
+        model = load_system(src, overrides=params, resolved_text=False).compile()
     if not hasattr(model, "simulate"):
         raise StudyError(f"model source {src!r} returned {type(model).__name__}, not a kanemb Model")
     return model
@@ -122,10 +130,12 @@ def run_one(task: dict, strict_outputs: bool = False) -> dict:
         "worker": f"{socket.gethostname()}:{os.getpid()}",
     }
     res = None
+    # only the series the outputs read, unless the study keeps the whole trajectories
+    reads = None if task.get("trajectories") else [c for o in study.outputs for c in o.reads]
     try:
         model = build_model(study, task["inputs"])
         try:
-            res = model.simulate(t_end=study.t_end, **study.solver)
+            res = model.simulate(t_end=study.t_end, channels=reads, **study.solver)
         except SimulationError as exc:
             part = getattr(exc, "result", None)
             if part is not None and len(part.time):
@@ -140,10 +150,15 @@ def run_one(task: dict, strict_outputs: bool = False) -> dict:
         rec["sim_status"] = str(res.status)
         rec["t_final"] = float(res.time[-1]) if len(res.time) else math.nan
         try:
-            for o in study.outputs:
-                rec["outputs"].update(o.evaluate(res))
-                for c in o.columns:
-                    rec["units"][c] = o.units(res)
+            try:
+                _evaluate_outputs(study, res, rec)
+            except LookupError:
+                if reads is None:
+                    raise
+                # a channel the outputs name is not in this run's Results: run it again recording
+                # everything, so the error lists what is there (or the outputs find what they read)
+                res = build_model(study, task["inputs"]).simulate(t_end=study.t_end, **study.solver)
+                _evaluate_outputs(study, res, rec)
             rec["status"] = "ok"
         except Exception as exc:  # noqa: BLE001
             if strict_outputs:
@@ -155,6 +170,13 @@ def run_one(task: dict, strict_outputs: bool = False) -> dict:
     rec["wall_time"] = time.perf_counter() - t0
     rec["finished_at"] = time.time()
     return rec
+
+
+def _evaluate_outputs(study: Study, res, rec: dict) -> None:
+    for o in study.outputs:
+        rec["outputs"].update(o.evaluate(res))
+        for c in o.columns:
+            rec["units"][c] = o.units(res)
 
 
 def warm_up(study: Study, candidates) -> str:

@@ -272,6 +272,17 @@ class Output:
             return f"bodies/{self.target}/position"
         return "" if self.kind == "event_time" else self.target
 
+    @property
+    def reads(self) -> list[str]:
+        """Every channel spec `evaluate` reads ([] for event_time, which reads the events).
+
+        >>> Output("d", {"at": "bodies/p/descent_rate", "when": "bodies/p/altitude", "crosses": 100}).reads
+        ['bodies/p/descent_rate', 'bodies/p/altitude']
+        """
+        if self.kind == "event_time":
+            return []
+        return [self.channel, self.when] if self.kind == "at" else [self.channel]
+
     def evaluate(self, res) -> dict:
         """{column: value [units of the channel]} for one run's Results (NaN when undefined)."""
         if self.kind == "event_time":
