@@ -12,7 +12,8 @@ Two parts:
   sizes; the eigenvalues of the linearised system in steady descent and the step size at which
   dopri5 becomes unstable along the fastest one; the per-run pieces outside the integrator (YAML load
   + overrides + compile, the recorded samples, output reduction, the task/record pickling of the
-  worker pool).
+  worker pool), and (``per_run_cpu``) the CPU time of a worker's run inside and outside the compiled
+  integrator calls.
 * ``sweep()``: the example with ``runs: 1000`` (same model, dispersions, outputs and solver settings),
   on the local pool of 2 workers, for each method; wall time of the whole sweep including the pool
   start, and the outputs' largest difference from the dopri5 sweep (the accuracy of the other method).
@@ -196,7 +197,45 @@ def breakdown(methods=("dopri5", "ros34pw2"), reps=5):
     t_pk, _ = _tmin(lambda: pickle.loads(pickle.dumps(task)) and pickle.loads(pickle.dumps(rec)), reps)
     out["task_and_record_pickle_s"] = t_pk
     out["run_one_s"] = _tmin(lambda: runner.run_one(task), reps)[0]
+    out["per_run_cpu"] = per_run_cpu(3 * reps)
     return out
+
+
+def per_run_cpu(reps=15):
+    """CPU-time minima (time.process_time, robust to other jobs' load) of one worker's run_one of
+    run 0: the whole run, the compiled integrator calls inside it, and what is left (model build,
+    Python between the calls, events, recording, outputs); and how many integrator calls a run makes."""
+    from kanemb.simulate import integrators as I
+    from kanemb.study import runner
+
+    study = _study()
+    task = runner.make_task(study, 0)
+    acc = {"t": 0.0, "n": 0}
+    orig = I.integrate_segment
+
+    def seg(*a):
+        c0 = time.process_time()
+        r = orig(*a)
+        acc["t"] += time.process_time() - c0
+        acc["n"] += 1
+        return r
+
+    runner.run_one(task)
+    best = {"run_one_cpu_s": math.inf, "integrator_cpu_s": math.inf, "outside_integrator_cpu_s": math.inf}
+    I.integrate_segment = seg
+    try:
+        for _ in range(reps):
+            acc.update(t=0.0, n=0)
+            c0 = time.process_time()
+            runner.run_one(task)
+            dt = time.process_time() - c0
+            best["run_one_cpu_s"] = min(best["run_one_cpu_s"], dt)
+            best["integrator_cpu_s"] = min(best["integrator_cpu_s"], acc["t"])
+            best["outside_integrator_cpu_s"] = min(best["outside_integrator_cpu_s"], dt - acc["t"])
+    finally:
+        I.integrate_segment = orig
+    best["integrator_calls"] = acc["n"]
+    return best
 
 
 def _drop_outputs(study, res):
