@@ -616,8 +616,8 @@ def load_system(
     without it they stay unimported and a run of the model fails before its first step.
     resolved_text: write the fully resolved model as YAML into ``system.source_text`` (what a
     results file stores as ``model_text``); False leaves it empty and saves that serialisation
-    (about half the load time of the PRPS drop), for callers that never write a results file, such
-    as the runs of a study. ``source_hash`` is set either way.
+    (about 40 % of loading and compiling the PRPS drop), for callers that never write a results
+    file, such as the runs of a study. ``source_hash`` is set either way.
     Raises ModelError whose .errors lists every problem as '<file>:<line>:<col>: <key.path>: <message>'.
     """
     return _resolve(path, overrides, allow_outside, allow_python, resolved_text)
