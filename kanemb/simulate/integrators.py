@@ -148,6 +148,48 @@ def _locate(M, D, rc, t0, h, ev_active, g0, g1, xs, tol):
     return best, best_th
 
 
+@kernel(inline="always")
+def _end_step(
+    M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
+):
+    """After an accepted step [t, t + hh] to xn (k7 = f there, rc its dense output; D holds the
+    evaluation at the new state): locate the earliest event, write the samples up to it or to the step
+    end, and move x to the event state or to xn (then k1 = k7 and g0 = g1 for the next step). The same
+    for every adaptive method. Returns (event index or -1, stop time [s], next sample time [s], rows)."""
+    n = x.shape[0]
+    ne = g0.shape[0]
+    t_new = t + hh
+    th_end = 1.0
+    fired = -1
+    if ne > 0:
+        for i in range(ne):
+            g1[i] = _event_g(M, D, i, t_new, xn)  # D holds the evaluation at (t_new, xn)
+        fired, th_end = _locate(M, D, rc, t, hh, ev_active, g0, g1, xs, tol_event)
+        if fired < 0:
+            th_end = 1.0
+    t_stop = t + th_end * hh
+    # samples inside the step, up to the stop time
+    while t_sample <= t_stop and nrow < buf.shape[0]:
+        th = (t_sample - t) / hh
+        dense(rc, th, xs)
+        evaluate(t_sample, xs, M, D)
+        write_row(M, D, t_sample, xs, buf[nrow])
+        nrow += 1
+        t_sample += dt_sample
+    if fired >= 0:
+        dense(rc, th_end, x)
+        normalize_quaternions(M, x)
+        return fired, t_stop, t_sample, nrow
+    for i in range(n):
+        x[i] = xn[i]
+    normalize_quaternions(M, x)
+    for i in range(n):
+        k1[i] = k7[i]  # FSAL: both methods evaluated f at the new state already
+    for i in range(ne):
+        g0[i] = g1[i]
+    return fired, t_stop, t_sample, nrow
+
+
 @kernel
 def _error_norm(x, xn, k1, k3, k4, k5, k6, k7, h, rtol, atol):
     s = 0.0
@@ -324,36 +366,13 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
         # accepted step [t, t + hh]
         stats[0] += 1
         t_new = t + hh
-        th_end = 1.0
-        fired = -1
-        if ne > 0:
-            for i in range(ne):
-                g1[i] = _event_g(M, D, i, t_new, xn)  # D holds the k7 evaluation at (t_new, xn)
-            fired, th_end = _locate(M, D, rc, t, hh, ev_active, g0, g1, xs, tol_event)
-            if fired < 0:
-                th_end = 1.0
-        t_stop = t + th_end * hh
-        # samples inside the step, up to the stop time
-        while t_sample <= t_stop and nrow < buf.shape[0]:
-            th = (t_sample - t) / hh
-            dense(rc, th, xs)
-            evaluate(t_sample, xs, M, D)
-            write_row(M, D, t_sample, xs, buf[nrow])
-            nrow += 1
-            t_sample += dt_sample
+        fired, t_stop, t_sample, nrow = _end_step(
+            M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
+        )
         if fired >= 0:
-            dense(rc, th_end, x)
-            normalize_quaternions(M, x)
             stats[3] = nrow
             stats[4] = fired
             return EVENT, t_stop, h_new, t_sample
-        for i in range(n):
-            x[i] = xn[i]
-        normalize_quaternions(M, x)
-        for i in range(n):
-            k1[i] = k7[i]  # FSAL: both methods evaluated f at the new state already
-        for i in range(ne):
-            g0[i] = g1[i]
         t = t_new
         h = h_new
 
@@ -582,34 +601,12 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
         book[1] += 1.0
         stats[0] += 1
         t_new = t + hh
-        th_end = 1.0
-        fired = -1
-        if ne > 0:
-            for i in range(ne):
-                g1[i] = _event_g(M, D, i, t_new, xn)  # D holds the evaluation at (t_new, xn)
-            fired, th_end = _locate(M, D, rc, t, hh, ev_active, g0, g1, xs, tol_event)
-            if fired < 0:
-                th_end = 1.0
-        t_stop = t + th_end * hh
-        while t_sample <= t_stop and nrow < buf.shape[0]:
-            th = (t_sample - t) / hh
-            dense(rc, th, xs)
-            evaluate(t_sample, xs, M, D)
-            write_row(M, D, t_sample, xs, buf[nrow])
-            nrow += 1
-            t_sample += dt_sample
+        fired, t_stop, t_sample, nrow = _end_step(
+            M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
+        )
         if fired >= 0:
-            dense(rc, th_end, x)
-            normalize_quaternions(M, x)
             stats[3] = nrow
             stats[4] = fired
             return EVENT, t_stop, h_new, t_sample
-        for i in range(n):
-            x[i] = xn[i]
-        normalize_quaternions(M, x)
-        for i in range(n):
-            k1[i] = k7[i]
-        for i in range(ne):
-            g0[i] = g1[i]
         t = t_new
         h = h_new
