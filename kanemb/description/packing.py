@@ -63,28 +63,36 @@ class PackedSystem:
         self.nq = int(arrays.nq)
         self.nu = int(arrays.nu)
 
+    # the description's items and settings, read through the packed system (and through a Model,
+    # which is one: settings changed on the system after packing still apply)
     @property
     def name(self) -> str:
+        """The system's name."""
         return self.system.name
 
     @property
     def forces(self) -> list:
+        """The force descriptions (each family packs its own in this order)."""
         return self.system.forces
 
     @property
     def events(self) -> list:
+        """The Event descriptions, in the order of the packed event arrays."""
         return self.system.events
 
     @property
     def bodies(self) -> dict:
+        """Body descriptions by name."""
         return self.system.bodies
 
     @property
     def solver(self) -> dict:
+        """Solver settings (SOLVER_TABLE)."""
         return self.system.solver
 
     @property
     def output(self) -> dict:
+        """Output settings (OUTPUT_TABLE)."""
         return self.system.output
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kanemb.description.errors import ModelError, SimulationError, did_you_mean
+from kanemb.description.packing import PackedSystem
 from kanemb.forces.python_force import add_python_loads
 from kanemb.kernels.dynamics import solve_dense
 from kanemb.kernels.entry import RhsTable
@@ -35,25 +36,17 @@ if TYPE_CHECKING:
     from kanemb.results.reader import Results
 
 
-class Model:
+class Model(PackedSystem):
     """Compiled model. Attributes: nq, nu, x0, body_names (topological order), joint names, arrays;
     events, event_names, forces, force_by_name, bodies, solver, t_end [s], output, gravity [m/s^2],
     source_text and source_hash (what the simulate and fit layers read, from the description it
     came from, `system`; actions that change the system take `copy_system()` and compile it)."""
 
     def __init__(self, system, arrays, order, body_link, joint_info, force_index, links, x0, python_loads=()):
-        self.system = system
-        self.arrays = arrays
-        self.body_names = list(order)
-        self.body_link = dict(body_link)
-        self.joint_info = joint_info
-        self.force_index = force_index
-        self.links = links
-        self.nq = int(arrays.nq)
-        self.nu = int(arrays.nu)
-        self.x0 = x0
+        super().__init__(
+            system, arrays, order, dict(body_link), joint_info, force_index, links, x0, list(python_loads)
+        )
         self.x0.setflags(write=False)
-        self.python_loads = list(python_loads)
         self._init_evaluation_caches()
 
     def _init_evaluation_caches(self):
@@ -75,32 +68,7 @@ class Model:
         self.__dict__.update(state)
         self._init_evaluation_caches()
 
-    # -- what the run reads (the description's items and settings, read through the Model) ---------
-    @property
-    def events(self) -> list:
-        """The Event descriptions, in the order of the compiled event arrays."""
-        return self.system.events
-
-    @property
-    def forces(self) -> list:
-        """The force descriptions (each family packs its own in this order)."""
-        return self.system.forces
-
-    @property
-    def bodies(self) -> dict:
-        """Body descriptions by name."""
-        return self.system.bodies
-
-    @property
-    def solver(self) -> dict:
-        """Solver settings (SOLVER_TABLE; `set_solver` on the system after compiling still applies)."""
-        return self.system.solver
-
-    @property
-    def output(self) -> dict:
-        """Output settings (OUTPUT_TABLE)."""
-        return self.system.output
-
+    # -- what the run reads beyond PackedSystem's items and settings (read through the description) ---
     @property
     def gravity(self) -> np.ndarray:
         """Gravity vector [m/s^2], inertial."""
@@ -137,10 +105,6 @@ class Model:
         return self.system.copy()
 
     # -- names and slices -------------------------------------------------------------------
-    @property
-    def name(self) -> str:
-        return self.system.name
-
     @property
     def joint_names(self) -> list[str]:
         return list(self.joint_info)
