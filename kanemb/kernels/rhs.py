@@ -168,6 +168,19 @@ def solve_loaded(M, D):
     return solve(M, D)
 
 
+@kernel(inline="always")
+def rhs_body(t, x, M, D, xdot):
+    """`rhs`, inlined where it is called: the integrators call it so at their one stage call site,
+    because a call passes the Model and Data tuples flattened into several hundred machine words
+    (about 0.25 us of a 12-DoF right-hand side of about 1.4 us)."""
+    ok = _evaluate_body(t, x, M, D)
+    quaternion_rates(M, x, xdot, M.qgain)
+    nq = M.nq
+    for a in range(D.udot.shape[0]):
+        xdot[nq + a] = D.udot[a]
+    return ok
+
+
 @kernel
 def rhs(t, x, M, D, xdot):
     """xdot = f(t, x) into xdot; returns False when the mass matrix is not positive definite.
@@ -175,12 +188,16 @@ def rhs(t, x, M, D, xdot):
     The whole evaluation is inlined here, once (numba IR inlining of `_evaluate_body`): a call would
     pass the model and data tuples flattened into a few hundred machine words.
     """
-    ok = _evaluate_body(t, x, M, D)
-    quaternion_rates(M, x, xdot, M.qgain)
-    nq = M.nq
-    for a in range(D.udot.shape[0]):
-        xdot[nq + a] = D.udot[a]
-    return ok
+    return rhs_body(t, x, M, D, xdot)
+
+
+@kernel
+def evaluate_state(t, x, M, D):
+    """Kinematics and compiled loads at (t, x) without the solve: all that a recorded sample row and
+    an event signal read (poses, velocities, masses, the families' outputs; kanemb.simulate.sampling),
+    at about half the cost of `evaluate` for the 12-DoF PRPS. D.udot and D.xd keep what they held;
+    Omega and V hold only the joints' own columns, as after `rhs`."""
+    _loads_body(t, x, M, D, False)
 
 
 @kernel

@@ -18,7 +18,7 @@ from collections import namedtuple
 
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.kinematics import normalize_quaternions
-from kanemb.kernels.rhs import evaluate, rhs
+from kanemb.kernels.rhs import evaluate_state, rhs, rhs_body
 from kanemb.simulate.jacobian import fd_jacobian, lu_factor, lu_solve
 from kanemb.simulate.sampling import signal_value, write_row
 
@@ -103,7 +103,7 @@ def _event_g(M, D, i, t, x):
 @kernel
 def event_values(M, D, t, x, g):
     """g_i = dir_i (signal_i - threshold_i): an event's condition holds when g_i >= 0."""
-    evaluate(t, x, M, D)
+    evaluate_state(t, x, M, D)
     for i in range(g.shape[0]):
         g[i] = _event_g(M, D, i, t, x)
 
@@ -130,7 +130,7 @@ def _locate(M, D, rc, t0, h, ev_active, g0, g1, xs, tol):
             if not (a < c < b):
                 c = 0.5 * (a + b)
             dense(rc, c, xs)
-            evaluate(t0 + c * h, xs, M, D)
+            evaluate_state(t0 + c * h, xs, M, D)
             fc = _event_g(M, D, i, t0 + c * h, xs)
             if fc >= 0.0:
                 b, fb = c, fc
@@ -172,7 +172,7 @@ def _end_step(
     while t_sample <= t_stop and nrow < buf.shape[0]:
         th = (t_sample - t) / hh
         dense(rc, th, xs)
-        evaluate(t_sample, xs, M, D)
+        evaluate_state(t_sample, xs, M, D)
         write_row(M, D, t_sample, xs, buf[nrow])
         nrow += 1
         t_sample += dt_sample
@@ -235,7 +235,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
         if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
             # samples exactly at the end time
             while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
-                evaluate(t, x, M, D)
+                evaluate_state(t, x, M, D)
                 write_row(M, D, t, x, buf[nrow])
                 nrow += 1
                 t_sample += dt_sample
@@ -315,7 +315,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
                     dst = k7
                     src = xn
             if ok:  # as `ok = ok and rhs(...)`: stages after a singular one are not evaluated
-                ok = rhs(tt, src, M, D, dst)
+                ok = rhs_body(tt, src, M, D, dst)
         if method == 1:
             stats[2] += 4
             if not ok:
@@ -476,7 +476,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
     while True:
         if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
             while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
-                evaluate(t, x, M, D)
+                evaluate_state(t, x, M, D)
                 write_row(M, D, t, x, buf[nrow])
                 nrow += 1
                 t_sample += dt_sample
@@ -544,7 +544,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
                 tt = t + hh
                 src = xn
             if ok:
-                ok = rhs(tt, src, M, D, fs)
+                ok = rhs_body(tt, src, M, D, fs)
             if not ok:
                 break
             if st == 0:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from kanemb.kernels.rhs import evaluate
+from kanemb.kernels.rhs import evaluate_state
 from kanemb.simulate import integrators as I
 from kanemb.simulate.sampling import write_row
 
@@ -64,7 +64,7 @@ def scipy_segment(model, D, S, method, x, t, t_end, h, t_sample, buf, active, g0
     nrow = 0
     while t_sample <= t1 + 1e-12 * max(1.0, abs(t1)) and nrow < buf.shape[0]:
         xs = np.ascontiguousarray(sol.sol(t_sample))
-        evaluate(t_sample, xs, M, D)
+        evaluate_state(t_sample, xs, M, D)
         write_row(M, D, t_sample, xs, buf[nrow])
         nrow += 1
         t_sample += dt_sample
