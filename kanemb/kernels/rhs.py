@@ -191,13 +191,19 @@ def rhs(t, x, M, D, xdot):
     return rhs_body(t, x, M, D, xdot)
 
 
+@kernel(inline="always")
+def evaluate_state_body(t, x, M, D):
+    """`evaluate_state`, inlined where it is called (kanemb.simulate.integrators.write_samples)."""
+    _loads_body(t, x, M, D, False)
+
+
 @kernel
 def evaluate_state(t, x, M, D):
     """Kinematics and compiled loads at (t, x) without the solve: all that a recorded sample row and
     an event signal read (poses, velocities, masses, the families' outputs; kanemb.simulate.sampling),
     at about half the cost of `evaluate` for the 12-DoF PRPS. D.udot and D.xd keep what they held;
     Omega and V hold only the joints' own columns, as after `rhs`."""
-    _loads_body(t, x, M, D, False)
+    evaluate_state_body(t, x, M, D)
 
 
 @kernel

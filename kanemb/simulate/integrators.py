@@ -18,9 +18,9 @@ from collections import namedtuple
 
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.kinematics import normalize_quaternions
-from kanemb.kernels.rhs import evaluate_state, rhs, rhs_body
+from kanemb.kernels.rhs import evaluate_state, evaluate_state_body, rhs, rhs_body
 from kanemb.simulate.jacobian import fd_jacobian, lu_factor, lu_solve
-from kanemb.simulate.sampling import signal_value, write_row
+from kanemb.simulate.sampling import signal_value, write_row, write_row_body
 
 #: solver.method names of the compiled integrators and their SolverSettings.method codes
 METHOD_CODES = {"dopri5": 0, "rk4": 1, "ros34pw2": 2}
@@ -148,6 +148,22 @@ def _locate(M, D, rc, t0, h, ev_active, g0, g1, xs, tol):
     return best, best_th
 
 
+@kernel
+def write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample):
+    """The samples of one step [t, t + hh] up to t_stop [s], from its dense output rc: every
+    dt_sample [s] from t_sample, into buf from row nrow while it has room (xs: scratch state).
+    Returns (next sample time [s], rows). One call per step, with the state evaluation and the row
+    inlined: each call passes the Model and Data tuples flattened, and two calls per sample cost
+    about half as much as the evaluation itself."""
+    while t_sample <= t_stop and nrow < buf.shape[0]:
+        dense(rc, (t_sample - t) / hh, xs)
+        evaluate_state_body(t_sample, xs, M, D)
+        write_row_body(M, D, t_sample, xs, buf[nrow])
+        nrow += 1
+        t_sample += dt_sample
+    return t_sample, nrow
+
+
 @kernel(inline="always")
 def _end_step(
     M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
@@ -168,14 +184,8 @@ def _end_step(
         if fired < 0:
             th_end = 1.0
     t_stop = t + th_end * hh
-    # samples inside the step, up to the stop time
-    while t_sample <= t_stop and nrow < buf.shape[0]:
-        th = (t_sample - t) / hh
-        dense(rc, th, xs)
-        evaluate_state(t_sample, xs, M, D)
-        write_row(M, D, t_sample, xs, buf[nrow])
-        nrow += 1
-        t_sample += dt_sample
+    if t_sample <= t_stop and nrow < buf.shape[0]:  # samples inside the step, up to the stop time
+        t_sample, nrow = write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample)
     if fired >= 0:
         dense(rc, th_end, x)
         normalize_quaternions(M, x)

@@ -26,7 +26,14 @@ def _put_out(out, row, c):
 
 @kernel
 def write_row(M, D, t, x, row):
-    """One recorded sample at (t, x); D must hold the evaluation at (t, x)."""
+    """One recorded sample at (t, x); D must hold the evaluation at (t, x) (`evaluate_state` is
+    enough: a row holds no accelerations)."""
+    write_row_body(M, D, t, x, row)
+
+
+@kernel(inline="always")
+def write_row_body(M, D, t, x, row):
+    """`write_row`, inlined where it is called (kanemb.simulate.integrators.write_samples)."""
     row[0] = t
     c = 1
     q = D.t6[0:4]
