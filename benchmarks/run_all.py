@@ -23,10 +23,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 
-from numba import njit  # noqa: E402
-
 import models  # noqa: E402
-from kanemb.kernels.rhs import rhs  # noqa: E402
+from kanemb.kernels.jit import kernel  # noqa: E402
+from kanemb.kernels.rhs import rhs, rhs_body  # noqa: E402
 
 TARGETS = {
     "prps_rhs_us": 5.0,
@@ -38,12 +37,23 @@ TARGETS = {
 }
 
 
-@njit
+@kernel(cache=False)  # compiled like the integrators: without numba's reference counting
 def _rhs_loop(n, x, M, D, xd):
     s = 0.0
     for _i in range(n):
         x[0] += 1e-12  # defeat hoisting; q0 is a position, the value is irrelevant
         rhs(0.5, x, M, D, xd)
+        s += xd[-1]
+    return s
+
+
+@kernel(cache=False)
+def _rhs_inlined_loop(n, x, M, D, xd):
+    """The right-hand side as the integrators evaluate it: inlined at the call site (`rhs_body`)."""
+    s = 0.0
+    for _i in range(n):
+        x[0] += 1e-12
+        rhs_body(0.5, x, M, D, xd)
         s += xd[-1]
     return s
 
@@ -67,7 +77,8 @@ def perturbed_state(m, seed=0):
 
 
 def rhs_cost(system, reps, rounds=10):
-    """us per RHS evaluation inside an njit loop, and per call from Python: `model.xdot(t, x, D)`
+    """us per RHS evaluation inside a compiled loop, called (`rhs`, njit_us) and inlined as the
+    integrators evaluate it (`rhs_body`, inlined_us), and per call from Python: `model.xdot(t, x, D)`
     (the pointer-table entry, kanemb.kernels.entry), the same with `out=`, and numba's ordinary
     dispatch of `rhs(t, x, M, D, xdot)` with the model and data namedtuples (what model.xdot called
     before the table). Interleaved: `rounds` rounds of short repeats of each, minimum over all."""
@@ -78,6 +89,7 @@ def rhs_cost(system, reps, rounds=10):
     out = np.zeros_like(x)
     fns = {
         "njit_us": (lambda n: _rhs_loop(n, x, M, D, xd), 300, max(1, reps // rounds)),
+        "inlined_us": (lambda n: _rhs_inlined_loop(n, x, M, D, xd), 300, max(1, reps // rounds)),
         "python_xdot_us": (
             lambda n: [m.xdot(0.5, x, D) for _ in range(n)],
             200,
@@ -228,6 +240,7 @@ def peers(reps, rk4_steps=2000):
     if "rk4_step_us" in out.get("mujoco", {}):
         out["ratio_kanemb_over_mujoco_rk4_step"] = k["rk4_step_us"] / out["mujoco"]["rk4_step_us"]
         out["ratio_kanemb_rhs_over_mj_forward"] = k["njit_us"] / out["mujoco"]["mj_forward_us"]
+        out["ratio_kanemb_rhs_inlined_over_mj_forward"] = k["inlined_us"] / out["mujoco"]["mj_forward_us"]
     if "python_call_us" in out.get("pydy", {}):
         out["ratio_kanemb_xdot_over_pydy_call"] = k["python_xdot_us"] / out["pydy"]["python_call_us"]
         out["ratio_kanemb_njit_over_pydy_call"] = k["njit_us"] / out["pydy"]["python_call_us"]
@@ -347,9 +360,11 @@ def print_table(res):
 
     if "prps_rhs" in res:
         add("PRPS 12-DoF RHS, njit loop", res["prps_rhs"]["njit_us"], "us", TARGETS["prps_rhs_us"])
+        add("PRPS 12-DoF RHS inlined (as the integrators)", res["prps_rhs"]["inlined_us"], "us")
         add("PRPS 12-DoF model.xdot from Python", res["prps_rhs"]["python_xdot_us"], "us")
         xdot_rows(add, res["prps_rhs"])
         add("3-canopy cluster (24 DoF) RHS, njit loop", res["cluster3_rhs"]["njit_us"], "us")
+        add("3-canopy cluster RHS inlined (as the integrators)", res["cluster3_rhs"]["inlined_us"], "us")
         add("3-canopy cluster model.xdot from Python", res["cluster3_rhs"]["python_xdot_us"], "us")
         xdot_rows(add, res["cluster3_rhs"])
     if "xdot_paths" in res:
@@ -368,13 +383,15 @@ def print_table(res):
         what = f"chain {v['joint']} N={v['n']}" if v["kind"] == "chain" else f"rigid cluster of {v['n']}"
         path = "recursive" if v["recursive_chosen"] else "dense"
         add(f"{what} (nu={v['nu']}) RHS, {path} path", v["rhs_us"], "us")
+        add("  the same inlined (as the integrators)", v["rhs_inlined_us"], "us")
         add("  RHS with each path forced: dense / recursive", v["rhs_dense_us"], "us")
         add("  ", v["rhs_recursive_us"], "us")
         if "mj_forward_us" in v:
             add("  MuJoCo mj_forward (C loop); ratio RHS / mj_forward", v["mj_forward_us"], "us")
             add("  ", v["ratio_rhs_over_mj_forward"], "-")
+            add("  ratio RHS inlined / mj_forward", v["ratio_rhs_inlined_over_mj_forward"], "-")
     for label, e in sc.get("growth_exponents", {}).items():
-        for col in ("rhs_us", "rhs_dense_us", "rhs_recursive_us", "mj_forward_us"):
+        for col in ("rhs_us", "rhs_inlined_us", "rhs_dense_us", "rhs_recursive_us", "mj_forward_us"):
             if col in e:
                 add(
                     f"growth exponent {label} {col[:-3]} (N = {e['fitted_n'][0]}..{e['fitted_n'][-1]})",
@@ -452,11 +469,13 @@ def print_table(res):
     if "peers" in res:
         p = res["peers"]
         add("rigid 12-DoF: kanemb RHS, njit loop", p["kanemb"]["njit_us"], "us")
+        add("rigid 12-DoF: kanemb RHS inlined (as the integrators)", p["kanemb"]["inlined_us"], "us")
         add("rigid 12-DoF: kanemb model.xdot from Python", p["kanemb"]["python_xdot_us"], "us")
         if "rk4_step_us" in p.get("mujoco", {}):
             mj = p["mujoco"]
             add("rigid 12-DoF: MuJoCo mj_forward, C loop (no timer)", mj["mj_forward_us"], "us")
             add("  ratio kanemb RHS / MuJoCo mj_forward", p["ratio_kanemb_rhs_over_mj_forward"], "-")
+            add("  ratio kanemb RHS inlined / mj_forward", p["ratio_kanemb_rhs_inlined_over_mj_forward"], "-")
             add("rigid 12-DoF: MuJoCo RK4 step, C loop (no timer)", mj["rk4_step_us"], "us")
             add("rigid 12-DoF: kanemb RK4 step (compiled integrator loop)", p["kanemb"]["rk4_step_us"], "us")
             add("  ratio kanemb / MuJoCo per RK4 step", p["ratio_kanemb_over_mujoco_rk4_step"], "-")

@@ -17,7 +17,7 @@ import numpy as np
 import models
 from kanemb.kernels.dynamics import PATH_RECURSIVE
 from kanemb.kernels.jit import kernel
-from kanemb.kernels.rhs import rhs
+from kanemb.kernels.rhs import rhs, rhs_body
 
 CHAIN_N = (3, 5, 10, 20, 30, 50, 100)
 CLUSTER_N = (2, 3, 4, 5, 6, 8)
@@ -33,6 +33,17 @@ def _rhs_loop(n, x, M, D, xd):
     return s
 
 
+@kernel(cache=False)
+def _rhs_inlined_loop(n, x, M, D, xd):
+    """As the integrators evaluate it: inlined at the call site (`rhs_body`)."""
+    s = 0.0
+    for _i in range(n):
+        x[0] += 1e-12
+        rhs_body(0.5, x, M, D, xd)
+        s += xd[-1]
+    return s
+
+
 def _best(fn, n, reps):
     fn(2)
     b = float("inf")
@@ -44,7 +55,8 @@ def _best(fn, n, reps):
 
 
 def kanemb_costs(system, reps):
-    """us per RHS (kernel loop) on the path the model chooses and on each path forced."""
+    """us per RHS (kernel loop) on the path the model chooses and on each path forced, called; and
+    on the chosen path inlined at the call site as the integrators evaluate it (rhs_inlined_us)."""
     out = {}
     for key, setting in (("rhs_us", "auto"), ("rhs_dense_us", "dense"), ("rhs_recursive_us", "recursive")):
         s = system.copy()
@@ -59,6 +71,8 @@ def kanemb_costs(system, reps):
             out.update(nu=m.nu, links=int(M.link_parent.shape[0]))
             out["recursive_chosen"] = bool(M.dyn_path == PATH_RECURSIVE)
         out[key] = _best(lambda k: _rhs_loop(k, x, M, D, xd), n, reps)  # noqa: B023 (called at once)
+        if setting == "auto":
+            out["rhs_inlined_us"] = _best(lambda k: _rhs_inlined_loop(k, x, M, D, xd), n, reps)  # noqa: B023
     return out
 
 
@@ -139,6 +153,7 @@ def scaling(reps, rounds=2, chain_n=CHAIN_N, cluster_n=CLUSTER_N):
                 row["mj_forward_us"] = min(row.get("mj_forward_us", np.inf), c["forward_us"])
         if "mj_forward_us" in row:
             row["ratio_rhs_over_mj_forward"] = row["rhs_us"] / row["mj_forward_us"]
+            row["ratio_rhs_inlined_over_mj_forward"] = row["rhs_inlined_us"] / row["mj_forward_us"]
         out[key] = row
     if mj is None:
         out["mujoco_error"] = mj_error
@@ -151,7 +166,7 @@ def scaling(reps, rounds=2, chain_n=CHAIN_N, cluster_n=CLUSTER_N):
         rows = [out[f"{prefix}{n}"] for n in ns]
         big = [r for r in rows if r["n"] >= (10 if label != "cluster" else 2)]
         e = {}
-        for col in ("rhs_us", "rhs_dense_us", "rhs_recursive_us", "mj_forward_us"):
+        for col in ("rhs_us", "rhs_inlined_us", "rhs_dense_us", "rhs_recursive_us", "mj_forward_us"):
             if all(col in r for r in big):
                 e[col] = growth_exponent([r["n"] for r in big], [r[col] for r in big])
         e["fitted_n"] = [r["n"] for r in big]
