@@ -40,7 +40,16 @@ from kanemb.modelfile.validate import (
     _short,
     force_classes,
 )
-from kanemb.modelfile.yamlmarks import Mark, MDict, MList, Problems, load_file, plain, set_scope, unshare
+from kanemb.modelfile.yamlmarks import (
+    Mark,
+    MDict,
+    MList,
+    Problems,
+    load_file_shared,
+    plain,
+    set_scope,
+    unshare,
+)
 
 MAX_INCLUDE_DEPTH = 20
 
@@ -65,7 +74,7 @@ def _load_doc(
 ):
     """Load one file (recursively its includes) into a merged MDict in its own namespace."""
     P = ctx.P
-    data, raw = load_file(path, display)
+    data, raw = load_file_shared(path, display)  # shared between loads: unshared (copied) below
     ctx.files.append((display, raw))
     if data is None:
         data = MDict(mark=Mark(display, 1, 1))
@@ -210,7 +219,7 @@ def _load_doc(
         sub_display = os.path.normpath(os.path.join(os.path.dirname(display), f))
         # peek at the sub-file's parameters to split value parameters from names passed in
         try:
-            peek, _ = load_file(sub_path, sub_display)
+            peek, _ = load_file_shared(sub_path, sub_display)  # read only
         except ModelError as e:
             for m in e.errors or [e.message]:
                 P.messages.append(m)

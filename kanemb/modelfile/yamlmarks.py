@@ -15,6 +15,7 @@ Mark(file='m.yaml', line=3, col=3)
 
 from __future__ import annotations
 
+import collections
 from collections import namedtuple
 
 import yaml
@@ -331,9 +332,8 @@ def load_text(text: str, filename: str = "<string>"):
         raise ModelError(msg, errors=[msg]) from None
 
 
-def load_file(path, display: str | None = None):
-    """Read and parse a YAML file; returns (data, raw bytes)."""
-    name = display or str(path)
+def _read_file(path, name: str) -> tuple[bytes, str]:
+    """The bytes and the UTF-8 text of a file; ModelError ``name:1:1: file: ...`` if it cannot be read."""
     try:
         with open(path, "rb") as f:
             raw = f.read(MAX_BYTES + 1)
@@ -345,4 +345,46 @@ def load_file(path, display: str | None = None):
     except UnicodeDecodeError as e:
         msg = Problems.format(Mark(name, 1, 1), "file", f"not UTF-8 text ({e.reason} at byte {e.start})")
         raise ModelError(msg, errors=[msg]) from None
+    return raw, text
+
+
+def load_file(path, display: str | None = None):
+    """Read and parse a YAML file; returns (data, raw bytes)."""
+    name = display or str(path)
+    raw, text = _read_file(path, name)
     return load_text(text, name), raw
+
+
+#: Parsed trees kept by `load_file_shared`, by (display name, file bytes); the oldest go first.
+_PARSED: collections.OrderedDict = collections.OrderedDict()
+#: How many parsed files `load_file_shared` keeps.
+PARSED_CACHE_SIZE = 32
+
+
+def load_file_shared(path, display: str | None = None):
+    """`load_file` for a reader that copies the tree before it changes it (`unshare`): the parsed tree
+    of the same bytes under the same name is parsed once per process and shared between the calls.
+    The file is read every time, so an edited file is parsed anew; what fails to parse is never kept
+    (the error is raised again, the same, on every call).
+
+    >>> import os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "m.yaml")
+    >>> _ = open(p, "w").write("a: [1, 2]\\n")
+    >>> load_file_shared(p)[0] is load_file_shared(p)[0]
+    True
+    >>> _ = open(p, "w").write("a: [1, 3]\\n")
+    >>> load_file_shared(p)[0]
+    {'a': [1, 3]}
+    """
+    name = display or str(path)
+    raw, text = _read_file(path, name)
+    key = (name, raw)
+    data = _PARSED.get(key)
+    if data is None:
+        data = load_text(text, name)
+        _PARSED[key] = data
+        while len(_PARSED) > PARSED_CACHE_SIZE:
+            _PARSED.popitem(last=False)
+    else:
+        _PARSED.move_to_end(key)
+    return data, raw

@@ -369,7 +369,9 @@ def simulate(
                 # room for the segment's samples (up to BUFFER_ROWS), so that a long segment is not
                 # cut into many calls, each with its Python work between them
                 expect = min(BUFFER_ROWS, int(min((t_stop - t) / out_dt, 1e9)) + reserve + 2)
-                buf = np.zeros((min(rows_max, max(512, 4 * reserve, expect)), ncol))
+                # not zeroed: every sample row the call reports (buf[:st[3]]) is written whole by
+                # write_row, and the rest is never read (zeroing a buffer of this size was ~3 ms a run)
+                buf = np.empty((min(rows_max, max(512, 4 * reserve, expect)), ncol))
                 W = np.zeros((I.work_rows(method, model.nq + model.nu), model.nq + model.nu))
             st = np.zeros(6, dtype=np.int64)
             st[5] = 1 if resume else 0
