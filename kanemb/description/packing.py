@@ -250,6 +250,64 @@ def pack_system(system, tabulate: bool = True) -> PackedSystem:
     return PackedSystem(system, arrays, order, body_link, joint_info, force_index, links, x0, pyl)
 
 
+def repack_forces(packed: PackedSystem, system, names) -> PackedSystem | None:
+    """`packed` with the forces `names` taken from `system` and their families packed anew, for a
+    `system` that is `packed.system` with only those forces' parameters changed (an event's `set`):
+    the arrays of every other family, the links, the events and the initial state are kept. The
+    result is the PackedSystem `pack_system(system)` returns (the same arrays, the same names);
+    None when that cannot be told without a full packing (the forces differ in names, families or
+    order, a family evaluates loads in Python, or its pack returns arrays that are not its own).
+
+    >>> import copy
+    >>> import kanemb as kb
+    >>> s = kb.System("ball")
+    >>> s.add_body(kb.Body("ball", mass=2.0, inertia=[0.1, 0.1, 0.1]))
+    >>> s.add_joint(kb.Joint("free", type="free", parent="world", child="ball"))
+    >>> s.add_force(kb.forces.Drag("drag", body="ball", cds=0.5))
+    >>> p = pack_system(s)
+    >>> s2 = copy.copy(s); s2.forces = [copy.copy(s.forces[0])]
+    >>> s2.forces[0].params = dict(s.forces[0].params, cds=0.8)
+    >>> q = repack_forces(p, s2, ["drag"])
+    >>> q.arrays.dr_P.tolist() == pack_system(s2).arrays.dr_P.tolist(), float(q.arrays.dr_P[0, 3])
+    (True, 0.8)
+    """
+    old, new = packed.system.forces, system.forces
+    if len(old) != len(new) or any(a.name != b.name or a.family != b.family for a, b in zip(old, new)):
+        return None
+    changed = {packed.force_index[n][0].name for n in names}
+    ctx = CompileContext(system.bodies, packed.body_link, packed.joint_info)
+    update: dict = {}
+    force_index = dict(packed.force_index)
+    has_added = np.zeros_like(packed.arrays.link_has_added)
+    for fam in FAMILIES:
+        if fam.name in changed:
+            if fam.python_loads is not None:
+                return None
+            mine = [f for f in new if f.family in fam.names]
+            fam_arrays = fam.pack(mine, ctx)
+            if not set(fam_arrays) <= set(fam.arrays):
+                return None
+            update.update(fam_arrays)
+            for row, f in enumerate(mine):
+                force_index[f.name] = (fam, row, f)
+        else:
+            fam_arrays = {k: getattr(packed.arrays, k) for k in fam.arrays}
+        for k in fam.added_mass_links(fam_arrays):
+            has_added[k] = True
+    update["link_has_added"] = has_added
+    return PackedSystem(
+        system,
+        packed.arrays._replace(**update),
+        packed.body_names,
+        packed.body_link,
+        packed.joint_info,
+        force_index,
+        packed.links,
+        packed.x0,
+        packed.python_loads,
+    )
+
+
 def _world_point(j):
     if isinstance(j.parent_point, str):
         if j.parent_point == "origin":

@@ -189,8 +189,21 @@ class System:
         merged.update(values)
         self.output = OUTPUT_TABLE.resolve(merged, "output")
 
-    def copy(self) -> System:
-        return copy.deepcopy(self)
+    def copy(self, share_items: bool = False) -> System:
+        """A copy of the description. share_items=True: the copy has its own containers (bodies,
+        joints, forces, events) and settings, holding the same Body, Joint, Force and Event objects,
+        for a change that replaces items rather than changing them in place (event actions)."""
+        if not share_items:
+            return copy.deepcopy(self)
+        s = copy.copy(self)
+        s.bodies = dict(self.bodies)
+        s.joints = list(self.joints)
+        s.forces = list(self.forces)
+        s.events = list(self.events)
+        s.environment = copy.deepcopy(self.environment)
+        s.solver = copy.deepcopy(self.solver)
+        s.output = copy.deepcopy(self.output)
+        return s
 
     # -- checks -----------------------------------------------------------------------------
     def topology(self) -> list[str]:

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kanemb.description.errors import ModelError, SimulationError, did_you_mean
-from kanemb.description.packing import PackedSystem
+from kanemb.description.packing import PackedSystem, repack_forces
 from kanemb.forces.python_force import add_python_loads
 from kanemb.kernels.dynamics import solve_dense
 from kanemb.kernels.entry import RhsTable
@@ -99,10 +99,44 @@ class Model(PackedSystem):
         """Hash of the model file and its includes ("" for a System built in Python)."""
         return getattr(self.system, "source_hash", "") or ""
 
-    def copy_system(self):
+    def copy_system(self, share_items: bool = False):
         """A copy of the description this Model was compiled from, to change and compile anew (event
-        actions do: the Model itself never changes)."""
-        return self.system.copy()
+        actions do: the Model itself never changes). share_items=True: a copy with its own containers
+        holding the same items (System.copy), for changes that replace items."""
+        return self.system.copy(share_items)
+
+    def with_forces(self, system, names) -> Model:
+        """The Model of `system`: this Model's description with only the parameters of the forces
+        `names` changed (what an event's `set` does). Only those forces' families are packed anew
+        (kanemb.description.packing.repack_forces); the result is the Model ``system.compile()``
+        gives, which is what is returned when the change is more than that.
+
+        >>> import copy
+        >>> import kanemb as kb
+        >>> s = kb.System("ball")
+        >>> s.add_body(kb.Body("ball", mass=2.0, inertia=[0.1, 0.1, 0.1]))
+        >>> s.add_joint(kb.Joint("free", type="free", parent="world", child="ball"))
+        >>> s.add_force(kb.forces.Drag("drag", body="ball", cds=0.5))
+        >>> m = s.compile()
+        >>> s2 = copy.copy(s); s2.forces = [copy.copy(s.forces[0])]
+        >>> s2.forces[0].params = dict(s.forces[0].params, cds=0.8)
+        >>> float(m.with_forces(s2, ["drag"]).arrays.dr_P[0, 3]), float(m.arrays.dr_P[0, 3])
+        (0.8, 0.5)
+        """
+        p = repack_forces(self, system, names)
+        if p is None:
+            return system.compile()
+        return Model(
+            p.system,
+            p.arrays,
+            p.body_names,
+            p.body_link,
+            p.joint_info,
+            p.force_index,
+            p.links,
+            p.x0,
+            p.python_loads,
+        )
 
     # -- names and slices -------------------------------------------------------------------
     @property

@@ -1,6 +1,16 @@
-"""Event actions: they change the system between segments and map the state onto the new model."""
+"""Event actions: they change the system between segments and map the state onto the new model.
+
+The new model's description is a copy of the old one's with its own containers, sharing the items
+(``model.copy_system(share_items=True)``); an action copies an item before it changes it (a force
+whose parameter is set) or replaces it (the joints of a released body), so the old model's
+description never changes. When the only changes are `set`s of force parameters, the new Model
+re-packs those forces' families alone (`Model.with_forces`); a release or a removal compiles the new
+description.
+"""
 
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 
@@ -16,6 +26,8 @@ def apply_actions(model, ev, t, x, locked, active, sink):
     """Apply all actions of event `ev` at (t, x). Returns (model, x, locked, active, stop)."""
     stop = False
     system = None  # copied on the first action that changes the description
+    structural = False  # a release or a removal: the tree changes, the new description is compiled
+    set_forces: set[str] = set()
     x = x.copy()
     locked = locked.copy()
     released = {}
@@ -29,11 +41,12 @@ def apply_actions(model, ev, t, x, locked, active, sink):
             if kind == "lock":
                 x[us] = 0.0
         elif kind == "set":
-            system = system or model.copy_system()
+            system = system or model.copy_system(share_items=True)
             for key, v in val.items():
-                _set_parameter(system, model, key, v, t, x, ev.name)
+                set_forces.add(_set_parameter(system, model, key, v, t, x, ev.name))
         elif kind == "release":
-            system = system or model.copy_system()
+            system = system or model.copy_system(share_items=True)
+            structural = True
             child = _child_of(model, str(val), ev.name)
             released[child] = _free_state(model, x, child)
             system.joints = [j for j in system.joints if j.child != child]
@@ -51,12 +64,17 @@ def apply_actions(model, ev, t, x, locked, active, sink):
                 )
             )
         elif kind == "remove":
-            system = system or model.copy_system()
+            system = system or model.copy_system(share_items=True)
+            structural = True
             _remove_subtree(system, str(val), ev.name)
     if system is None:
         return model, x, locked, active, stop
+    n_items = len(system.forces), len(system.events)
     _drop_dangling(system)
-    new = system.compile()
+    if not structural and (len(system.forces), len(system.events)) == n_items:
+        new = model.with_forces(system, sorted(set_forces))  # the same tree: re-pack those families
+    else:
+        new = system.compile()
     x_new = np.array(new.x0, dtype=float)
     locked_new = new.arrays.locked0.copy()
     for jn, j in new.joint_info.items():
@@ -147,7 +165,10 @@ def _set_parameter(system, model, key, value, t, x, evname):
     v = _value(model, value, t, x, evname)
     new_params = dict(f.params)
     new_params[pname] = v
-    f.params = f.TABLE.resolve(new_params, item=f.name)
+    g = copy.copy(f)  # the old model's force stays as it was
+    g.params = f.TABLE.resolve(new_params, item=f.name)
+    system.forces = [g if h is f else h for h in system.forces]
+    return fname
 
 
 def _value(model, value, t, x, evname):
