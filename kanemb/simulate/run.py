@@ -218,6 +218,13 @@ def group_attrs_of(model) -> dict:
     return ga
 
 
+def sample_buffer(rows: int, ncol: int) -> np.ndarray:
+    """The sample buffer of one integrator call, (rows, ncol) float64, not zeroed: every row a call
+    reports (``buf[:st[3]]``) is written whole by ``kanemb.simulate.sampling.write_row`` and the rest
+    is never read (zeroing a buffer of this size cost about 3 ms of a 0.14 s drop)."""
+    return np.empty((rows, ncol))
+
+
 #: Sample rows one integrator call's buffer holds at most unless a step needs more (the buffer is also
 #: bounded by BUFFER_BYTES).
 BUFFER_ROWS = 8192
@@ -369,9 +376,7 @@ def simulate(
                 # room for the segment's samples (up to BUFFER_ROWS), so that a long segment is not
                 # cut into many calls, each with its Python work between them
                 expect = min(BUFFER_ROWS, int(min((t_stop - t) / out_dt, 1e9)) + reserve + 2)
-                # not zeroed: every sample row the call reports (buf[:st[3]]) is written whole by
-                # write_row, and the rest is never read (zeroing a buffer of this size was ~3 ms a run)
-                buf = np.empty((min(rows_max, max(512, 4 * reserve, expect)), ncol))
+                buf = sample_buffer(min(rows_max, max(512, 4 * reserve, expect)), ncol)
                 W = np.zeros((I.work_rows(method, model.nq + model.nu), model.nq + model.nu))
             st = np.zeros(6, dtype=np.int64)
             st[5] = 1 if resume else 0
