@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import functools
 from collections.abc import Iterable
 
 
@@ -30,5 +31,11 @@ def did_you_mean(word: str, choices: Iterable[str]) -> str:
     >>> did_you_mean("mas", ["mass", "inertia"])
     " (did you mean 'mass'?)"
     """
-    m = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
+    return _closest(str(word), tuple(str(c) for c in choices))
+
+
+@functools.lru_cache(maxsize=1024)
+def _closest(word: str, choices: tuple) -> str:
+    # kept: a model's load asks the same questions each time (a name that is not a parameter)
+    m = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     return f" (did you mean '{m[0]}'?)" if m else ""

@@ -369,12 +369,13 @@ class ParamTable:
     def resolve(self, values: dict, item: str = "?") -> dict:
         """Fill defaults, coerce types and check values; raise ModelError naming the item."""
         out = {}
-        unknown = [k for k in values if k not in self.names() and k not in self.extra]
+        names = self.names()
+        unknown = [k for k in values if k not in names and k not in self.extra]
         if unknown:
             k = unknown[0]
             raise ModelError(
-                f"{self.kind} '{item}': unknown parameter '{k}'{did_you_mean(k, self.names())}; "
-                f"allowed: {', '.join(self.names())}"
+                f"{self.kind} '{item}': unknown parameter '{k}'{did_you_mean(k, names)}; "
+                f"allowed: {', '.join(names)}"
             )
         for p in self.params:
             if p.name in values and values[p.name] is not None and values[p.name] is not p.default:

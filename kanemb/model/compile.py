@@ -31,7 +31,12 @@ def compile_system(system) -> Model:
     >>> compile_system(s).nu
     6
     """
-    p = pack_system(system)
+    return model_of(pack_system(system))
+
+
+def model_of(p: PackedSystem) -> Model:
+    """The Model of a packed system (`pack_system`'s result, or `kanemb.modelfile.loader.load_packed`'s):
+    what `compile_system` makes, without packing again."""
     return Model(
         p.system,
         p.arrays,

@@ -109,8 +109,48 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _NUM_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)(?![eE][-+]?\d)([A-Za-z].*)$")
 
 
+#: Parse outcomes by text (`parse`): the checked AST body, or the message of a syntax error.
+_PARSED: dict = {}
+#: How many texts `_PARSED` holds before it is emptied.
+PARSED_CACHE_SIZE = 4096
+
+
 def parse(text: str) -> ast.AST:
-    """Parse and whitelist-check an expression; returns the AST body."""
+    """Parse and whitelist-check an expression; returns the AST body.
+
+    The outcome for a text is kept (a model's expressions are parsed again for every load, and a
+    value with a unit, "28 ft", is first tried as an expression): the same body is returned for the
+    same text, so callers read it and never change it; a syntax error is raised again with the same
+    message. Other refusals are checked anew on every call.
+
+    >>> parse("2 * D0") is parse("2 * D0"), type(parse(" 2 * D0 ")).__name__
+    (True, 'BinOp')
+    """
+    hit = _PARSED.get(text) if isinstance(text, str) else None
+    if hit is not None:
+        if isinstance(hit, str):
+            raise ExprError(hit)
+        return hit
+    try:
+        body = _parse(text)
+    except _SyntaxProblem as e:
+        _keep(text, str(e))
+        raise ExprError(str(e)) from None
+    _keep(text, body)
+    return body
+
+
+class _SyntaxProblem(ExprError):
+    pass
+
+
+def _keep(text, outcome) -> None:
+    if len(_PARSED) >= PARSED_CACHE_SIZE:
+        _PARSED.clear()
+    _PARSED[text] = outcome
+
+
+def _parse(text: str) -> ast.AST:
     if not isinstance(text, str):
         raise ExprError(f"an expression must be a string (got {text!r})")
     if len(text) > MAX_LENGTH:
@@ -121,7 +161,7 @@ def parse(text: str) -> ast.AST:
     try:
         tree = ast.parse(src, mode="eval")
     except SyntaxError as e:
-        raise ExprError(f"invalid expression {text!r} ({e.msg})") from None
+        raise _SyntaxProblem(f"invalid expression {text!r} ({e.msg})") from None
     except (ValueError, MemoryError, RecursionError):
         raise ExprError(f"invalid expression {text!r}") from None
     try:

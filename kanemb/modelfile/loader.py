@@ -354,8 +354,10 @@ def _add_model_error(P: Problems, e: ModelError, doc, infos):
         P.add(mark, path, str(msg))
 
 
-def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = False):
-    """Normalize (layer 1), then build the System (layer 2). Returns (system, normalized dict)."""
+def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = False, tabulate: bool = False):
+    """Normalize (layer 1), then build the System (layer 2) and pack it (`pack_system`, with the
+    standard atmosphere tabulated if `tabulate`). Returns (system, normalized dict, number of
+    layer-1 problems, the PackedSystem or None)."""
 
     N = Normalizer(P)
     norm: dict = {"name": doc.get("name", name_default) if isinstance(doc.get("name"), str) else name_default}
@@ -443,9 +445,10 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
             "bodies",
             "the model has no bodies: give at least one under 'bodies' (and a joint connecting it to 'world')",
         )
+    model = None
     if len(P) == 0:
         try:
-            model = pack_system(system, tabulate=False)  # every error a compile finds, without kernels
+            model = pack_system(system, tabulate=tabulate)  # every error a compile finds, without kernels
         except ModelError as e:
             _add_model_error(P, e, doc, infos)
         else:
@@ -454,7 +457,7 @@ def _build(doc: MDict, P: Problems, name_default: str, allow_python: bool = Fals
                 check_settings(model)
             except ModelError as e:
                 P.add(doc.vmark("output") if "output" in doc else doc.mark, "output", e.message)
-    return system, norm, layer1
+    return system, norm, layer1, model
 
 
 def _check_event_sets(doc, system, model, P):
@@ -552,7 +555,8 @@ def _check_event_actions(doc, norm, P, infos):
                         )
 
 
-def _resolve(path, overrides, allow_outside, allow_python=False, resolved_text=True):
+def _resolve(path, overrides, allow_outside, allow_python=False, resolved_text=True, tabulate=False):
+    """(System, PackedSystem) of a model file; raises ModelError listing every problem."""
     P = Problems()
     path = os.fspath(path)
     root = os.path.dirname(os.path.realpath(path))
@@ -580,7 +584,7 @@ def _resolve(path, overrides, allow_outside, allow_python=False, resolved_text=T
     top_scope = box[0] if box else Scope({})
     ovmod.apply(doc, ovs, P, "late", top_scope)
     base = os.path.splitext(os.path.basename(path))[0]
-    system, norm, _ = _build(doc, P, base, allow_python)
+    system, norm, _, packed = _build(doc, P, base, allow_python, tabulate)
     P.raise_if_any()
     params = {}
     for k in top_scope.raw:
@@ -596,7 +600,7 @@ def _resolve(path, overrides, allow_outside, allow_python=False, resolved_text=T
         h.update(repr([(k, plain(v)) for k, v, _, _ in ovs]).encode())
     system.source_text = text
     system.source_hash = h.hexdigest()
-    return system
+    return system, packed
 
 
 def _dump(norm: dict, params: dict) -> str:
@@ -629,7 +633,31 @@ def load_system(
     file, such as the runs of a study. ``source_hash`` is set either way.
     Raises ModelError whose .errors lists every problem as '<file>:<line>:<col>: <key.path>: <message>'.
     """
-    return _resolve(path, overrides, allow_outside, allow_python, resolved_text)
+    return _resolve(path, overrides, allow_outside, allow_python, resolved_text)[0]
+
+
+def load_packed(
+    path,
+    overrides: dict | list[str] | None = None,
+    allow_outside: bool = False,
+    allow_python: bool = False,
+    resolved_text: bool = True,
+):
+    """`load_system` that also returns its packing: the loader checks a model by packing it
+    (`kanemb.description.packing.pack_system`), here with the standard atmosphere tabulated, so the
+    result is the packing a compile of the system makes; ``kanemb.model.compile.model_of`` makes the
+    Model of it without packing again (what a study's runs do). Returns a PackedSystem; its
+    ``system`` is what `load_system` returns. Raises ModelError as `load_system` does.
+
+    >>> import os, tempfile
+    >>> p = os.path.join(tempfile.mkdtemp(), "m.yaml")
+    >>> _ = open(p, "w").write("bodies:\\n  box: {mass: 2 kg, inertia: [1, 1, 1]}\\n"
+    ...                        "joints:\\n  free: {type: free, parent: world, child: box}\\n")
+    >>> packed = load_packed(p)
+    >>> packed.nu, float(packed.arrays.link_mass[0]), packed.system.bodies["box"].mass
+    (6, 2.0, 2.0)
+    """
+    return _resolve(path, overrides, allow_outside, allow_python, resolved_text, tabulate=True)[1]
 
 
 def check_file(path, overrides=None, allow_outside: bool = False) -> list[str]:

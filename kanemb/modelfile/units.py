@@ -104,8 +104,21 @@ DIMENSIONLESS = Unit(1.0, (0, 0, 0, 0, 0))
 _TOKEN = re.compile(r"^([A-Za-z]+)(?:\^([-+]?\d))?$")
 
 
+#: Units parsed by `parse_unit`, by text (a model's load asks for the same few each time).
+_PARSED: dict[str, Unit] = {}
+
+
 def parse_unit(text: str) -> Unit:
     """Unit string -> Unit (scale to SI and dimensions). '-' or '1' is dimensionless."""
+    u = _PARSED.get(text) if isinstance(text, str) else None
+    if u is None:
+        u = _parse_unit(text)
+        if isinstance(text, str) and len(_PARSED) < 4096:
+            _PARSED[text] = u
+    return u
+
+
+def _parse_unit(text) -> Unit:
     s = str(text).strip()
     if s in ("-", "1", ""):
         return DIMENSIONLESS

@@ -2,7 +2,7 @@
 process pool or a Dask distributed cluster (`run_study`).
 
 The model source is pluggable (`build_model`): a YAML model (`base:`, loaded with
-kanemb.modelfile.loader.load_system and the run's parameters as overrides) or a factory
+kanemb.modelfile.loader.load_packed and the run's parameters as overrides) or a factory
 ``module:function`` called with the parameter dict.
 
 A run records in memory only the series its outputs read (``channels=`` of
@@ -33,7 +33,7 @@ import time
 import traceback
 
 from kanemb.description.errors import ModelError, SimulationError
-from kanemb.modelfile.loader import load_system
+from kanemb.modelfile.loader import load_packed
 from kanemb.study.spec import Study, StudyError
 from kanemb.study.store import StudyStore
 
@@ -69,8 +69,11 @@ def build_model(study: Study, inputs: dict):
     if kind == "factory":
         model = resolve_factory(src)(params)
     else:
-        # no resolved-model YAML per run: a run's Results stay in memory, no file stores model_text
-        model = load_system(src, overrides=params, resolved_text=False).compile()
+        # no resolved-model YAML per run: a run's Results stay in memory, no file stores model_text;
+        # the loader's check packs the model once, and the Model is made of that packing
+        from kanemb.model.compile import model_of  # the kernels load with the first run, not the import
+
+        model = model_of(load_packed(src, overrides=params, resolved_text=False))
     if not hasattr(model, "simulate"):
         raise StudyError(f"model source {src!r} returned {type(model).__name__}, not a kanemb Model")
     return model
