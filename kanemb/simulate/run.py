@@ -163,9 +163,19 @@ class _Sink:
             if want_env:
                 need.add(f"/bodies/{model.body_names[0]}/position")
         data = {}
-        for path, c, w, _unit in layout:
-            if need is None or path in need:
+        if need is None:
+            for path, c, w, _unit in layout:
                 data[path] = rows[:, c : c + w].reshape((n,) + self.shapes[path]).copy()
+        else:
+            # the columns of the series kept, copied out of the rows in one pass; each series is a
+            # view of that block
+            sel = [(path, c, w) for path, c, w, _unit in layout if path in need]
+            if sel:
+                block = rows[:, np.concatenate([np.arange(c, c + w) for _p, c, w in sel])]
+                a = 0
+                for path, _c, w in sel:
+                    data[path] = block[:, a : a + w].reshape((n,) + self.shapes[path])
+                    a += w
         if want_derived:
             data.update(derived.compute(model, data))
         if want_env:
