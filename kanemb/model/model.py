@@ -56,11 +56,12 @@ class Model(PackedSystem):
         self._rhs_calls: dict = {}
         self._rhs_model_part = None  # the Model arrays' table (kanemb.kernels.entry.RhsTable.model_part)
         self._data_layout = None  # (field, shape, dtype) of make_data's arrays, for check_data
+        self._data_template = None  # a Data as kanemb.kernels.rhs.make_data makes it; make_data copies it
         self._own = threading.local()
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        for k in ("_rhs_calls", "_own", "_rhs_model_part", "_data_layout"):
+        for k in ("_rhs_calls", "_own", "_rhs_model_part", "_data_layout", "_data_template"):
             state.pop(k, None)
         return state
 
@@ -166,8 +167,29 @@ class Model(PackedSystem):
 
     # -- evaluation ---------------------------------------------------------------------------
     def make_data(self, locked: ArrayLike | None = None) -> DataArrays:
-        """Fresh work arrays (Data) for this model."""
-        return make_data(self.arrays, locked)
+        """Fresh work arrays (Data) for this model: copies of the arrays that
+        ``kanemb.kernels.rhs.make_data`` makes, which a Model makes once (the run makes a Data per
+        integrator call). locked: the locked flags of the speeds (default: the model's ``locked0``).
+
+        >>> import kanemb as kb
+        >>> s = kb.System("ball")
+        >>> s.add_body(kb.Body("ball", mass=2.0, inertia=[0.1, 0.1, 0.1]))
+        >>> s.add_joint(kb.Joint("free", type="free", parent="world", child="ball"))
+        >>> m = s.compile()
+        >>> a, b = m.make_data(), m.make_data([1, 0, 0, 0, 0, 0])
+        >>> a.Mm is b.Mm, a.locked.tolist(), b.locked.tolist()
+        (False, [0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0])
+        """
+        t = self._data_template
+        if t is None:
+            t = make_data(self.arrays)
+            if not all(isinstance(a, np.ndarray) for a in t):
+                return make_data(self.arrays, locked)
+            self._data_template = t
+        arrays = [a.copy() for a in t]
+        if locked is not None:
+            arrays[t._fields.index("locked")] = np.asarray(locked, dtype=np.int64).copy()
+        return DataArrays(*arrays)
 
     def udot(self, t: float, x: ArrayLike, data: DataArrays | None = None) -> np.ndarray:
         """Generalized accelerations at (t [s], x) [m/s^2 or rad/s^2], a new array. data: the work

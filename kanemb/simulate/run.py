@@ -123,7 +123,7 @@ class _Sink:
     def row_bytes(self) -> int:
         """Bytes one recorded row takes (float64 time and every declared series)."""
         if self._row_bytes is None:
-            self._row_bytes = 8 * (1 + sum(int(np.prod(t)) if t else 1 for t in self.shapes.values()))
+            self._row_bytes = 8 * (1 + sum(math.prod(t) for t in self.shapes.values()))
         return self._row_bytes
 
     def declare(self, model, layout):
@@ -282,7 +282,8 @@ def simulate(
         use_scipy = True
     if len(model.body_names) == 0:
         raise ModelError(f"model '{model.name}' has no bodies: nothing to simulate")
-    _layout0, ncol0 = row_layout(model)
+    layout0 = row_layout(model)
+    _layout0, ncol0 = layout0
     rows_max = _precheck(model, settings, t_end, out_dt, method, ncol0, BUFFER_BYTES)
 
     attrs = {
@@ -323,7 +324,7 @@ def simulate(
         declared = None  # the model whose series and group attributes are declared
         while True:
             if model is not declared:
-                layout, ncol = row_layout(model)
+                layout, ncol = layout0 if declared is None else row_layout(model)
                 sink.declare(model, layout)
                 ga = group_attrs_of(model)
                 for g, a in ga.items():
@@ -364,7 +365,7 @@ def simulate(
                     if stop:
                         break
                 if stop:
-                    _final_row(model, x, t, sink, locked)
+                    _final_row(model, x, t, sink, locked, (layout, ncol) if model is declared else None)
                     break
                 if names:
                     continue
@@ -445,7 +446,7 @@ def simulate(
                 model, x, locked, active, stop = _fire(model, fired, t, x, locked, active, sink)
                 stats_total["events"] += 1
                 if stop:
-                    _final_row(model, x, t, sink, locked)
+                    _final_row(model, x, t, sink, locked, (layout, ncol) if model is declared else None)
                     break
                 continue
             raise SimulationError(f"integration failed at t = {t:.9g} s: {_STATUS_TEXT.get(code, code)}")
@@ -537,10 +538,11 @@ def _one_line(e) -> str:
     return text[:500]
 
 
-def _final_row(model, x, t, sink, locked):
-    """Record the state at a stop event so the last sample is the end state."""
+def _final_row(model, x, t, sink, locked, layout=None):
+    """Record the state at a stop event so the last sample is the end state (`layout`: the model's
+    row_layout, when known)."""
 
-    layout, ncol = row_layout(model)
+    layout, ncol = layout if layout is not None else row_layout(model)
     D = model.make_data(locked)
     evaluate(t, x, model.arrays, D)
     row = np.zeros((1, ncol))
