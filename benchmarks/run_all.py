@@ -283,7 +283,7 @@ def main(argv=None):
     ap.add_argument(
         "--only",
         default=None,
-        help="comma list of sections: rhs,scaling,descent,cold,check,study,prps_study,peers",
+        help="comma list of sections: rhs,scaling,descent,cold,check,study,prps_study,run_overhead,peers",
     )
     ap.add_argument("-o", "--output", default=os.path.join(HERE, "results.json"))
     a = ap.parse_args(argv)
@@ -291,7 +291,7 @@ def main(argv=None):
     only = (
         set(a.only.split(","))
         if a.only
-        else {"rhs", "scaling", "descent", "cold", "check", "study", "prps_study", "peers"}
+        else {"rhs", "scaling", "descent", "cold", "check", "study", "prps_study", "run_overhead", "peers"}
     )
     if a.no_peers or (a.quick and not a.only):
         only.discard("peers")
@@ -324,6 +324,10 @@ def main(argv=None):
         from prps_study import prps_study
 
         res["prps_study"] = prps_study(runs=a.study_runs or (100 if a.quick else 1000), workers=a.workers)
+    if "run_overhead" in only:
+        from run_overhead import run_overhead
+
+        res["run_overhead"] = run_overhead(rounds=1 if a.quick else 3)
     if "peers" in only:
         res["peers"] = peers(reps)
     res["machine"]["loadavg_end"] = os.getloadavg()
@@ -466,6 +470,10 @@ def print_table(res):
                     "s",
                     TARGETS["study_1000_s"] if sw["runs"] == 1000 else None,
                 )
+    if "run_overhead" in res:
+        ro = res["run_overhead"]["this"]
+        add("PRPS example run 0, one worker: run_one CPU", ro["run_one_cpu_s"], "s")
+        add("  of it outside the compiled integrator calls", ro["outside_integrator_cpu_s"] * 1e3, "ms")
     if "peers" in res:
         p = res["peers"]
         add("rigid 12-DoF: kanemb RHS, njit loop", p["kanemb"]["njit_us"], "us")
