@@ -1,7 +1,8 @@
 """The compiled Model: immutable arrays plus the names that map them back to the description.
 
-A Model never changes; events that change the system (lock a joint, drop a body, switch a parameter)
-produce a new Model (`with_parameter`, `with_locked`, `without_body`, `with_released`).
+A Model never changes; events that change the system (release or drop a body, set a force parameter)
+produce a new Model (kanemb.simulate.actions: `with_forces` for a set, a compile of the changed System
+otherwise); a locked joint is a mask of the run, not a new Model.
 
 >>> import kanemb as kb
 >>> s = kb.System("ball")
@@ -40,7 +41,8 @@ class Model(PackedSystem):
     """Compiled model. Attributes: nq, nu, x0, body_names (topological order), joint names, arrays;
     events, event_names, forces, force_by_name, bodies, solver, t_end [s], output, gravity [m/s^2],
     source_text and source_hash (what the simulate and fit layers read, from the description it
-    came from, `system`; actions that change the system take `copy_system()` and compile it)."""
+    came from, `system`; actions that change the system take `copy_system(share_items=True)` and
+    make the next Model with `with_forces` or a compile)."""
 
     def __init__(self, system, arrays, order, body_link, joint_info, force_index, links, x0, python_loads=()):
         super().__init__(
