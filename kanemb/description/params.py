@@ -370,7 +370,8 @@ class ParamTable:
         """Fill defaults, coerce types and check values; raise ModelError naming the item."""
         out = {}
         names = self.names()
-        unknown = [k for k in values if k not in names and k not in self.extra]
+        known = set(names)
+        unknown = [k for k in values if k not in known and k not in self.extra]
         if unknown:
             k = unknown[0]
             raise ModelError(
