@@ -629,7 +629,7 @@ def load_system(
     without it they stay unimported and a run of the model fails before its first step.
     resolved_text: write the fully resolved model as YAML into ``system.source_text`` (what a
     results file stores as ``model_text``); False leaves it empty and saves that serialisation
-    (about 40 % of loading and compiling the PRPS drop), for callers that never write a results
+    (about 60 % of loading and compiling the PRPS drop), for callers that never write a results
     file, such as the runs of a study. ``source_hash`` is set either way.
     Raises ModelError whose .errors lists every problem as '<file>:<line>:<col>: <key.path>: <message>'.
     """
