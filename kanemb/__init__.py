@@ -68,11 +68,13 @@ def load_model(
     allow_python: import the Python functions that python_force items name (importing runs their
     code); without it such a model loads but refuses to run.
     """
-    from kanemb.modelfile.loader import load_system  # the facade's names load on use (above)
+    from kanemb.model.compile import model_of  # the facade's names load on use (above)
+    from kanemb.modelfile.loader import load_packed
 
-    return load_system(
-        path, overrides=overrides, allow_outside=allow_outside, allow_python=allow_python
-    ).compile()
+    # the loader's check packs the model; the Model is made of that packing (no second packing)
+    return model_of(
+        load_packed(path, overrides=overrides, allow_outside=allow_outside, allow_python=allow_python)
+    )
 
 
 def open_results(path: str | os.PathLike) -> Results:
