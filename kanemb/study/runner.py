@@ -175,7 +175,26 @@ def run_one(task: dict, strict_outputs: bool = False) -> dict:
     return rec
 
 
+class _Channels:
+    """A run's Results whose `channel` computes each spec once (an output and its units read the
+    same channels, e.g. a norm over every sample); the values are read, never changed."""
+
+    def __init__(self, res):
+        self._res = res
+        self._got: dict = {}
+
+    def channel(self, spec):
+        got = self._got.get(spec)
+        if got is None:
+            got = self._got[spec] = self._res.channel(spec)
+        return got
+
+    def __getattr__(self, name):
+        return getattr(self._res, name)
+
+
 def _evaluate_outputs(study: Study, res, rec: dict) -> None:
+    res = _Channels(res)
     for o in study.outputs:
         rec["outputs"].update(o.evaluate(res))
         for c in o.columns:
