@@ -16,6 +16,7 @@ Mark(file='m.yaml', line=3, col=3)
 from __future__ import annotations
 
 import collections
+import threading
 from collections import namedtuple
 
 import yaml
@@ -359,6 +360,7 @@ def load_file(path, display: str | None = None):
 _PARSED: collections.OrderedDict = collections.OrderedDict()
 #: How many parsed files `load_file_shared` keeps.
 PARSED_CACHE_SIZE = 32
+_PARSED_LOCK = threading.Lock()  # runs of a study may load in threads (a Dask worker)
 
 
 def load_file_shared(path, display: str | None = None):
@@ -379,12 +381,14 @@ def load_file_shared(path, display: str | None = None):
     name = display or str(path)
     raw, text = _read_file(path, name)
     key = (name, raw)
-    data = _PARSED.get(key)
-    if data is None:
-        data = load_text(text, name)
+    with _PARSED_LOCK:
+        data = _PARSED.get(key)
+        if data is not None:
+            _PARSED.move_to_end(key)
+            return data, raw
+    data = load_text(text, name)
+    with _PARSED_LOCK:
         _PARSED[key] = data
         while len(_PARSED) > PARSED_CACHE_SIZE:
             _PARSED.popitem(last=False)
-    else:
-        _PARSED.move_to_end(key)
     return data, raw

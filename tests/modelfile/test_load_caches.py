@@ -147,3 +147,20 @@ def test_model_make_data_is_a_fresh_copy_of_what_the_kernels_make(path):
     a.locked[:] = 1
     b = model.make_data()
     assert not b.Mm.any() and not b.locked.any()
+
+
+def test_loads_in_threads_share_the_parse_and_keep_their_own_values():
+    from concurrent.futures import ThreadPoolExecutor
+
+    _empty_caches()
+    masses = [60.0 + i for i in range(16)]
+
+    def load(m):
+        return (
+            load_system(DROP, overrides={"parameters.payload_mass": m}, resolved_text=False)
+            .bodies["payload"]
+            .mass
+        )
+
+    with ThreadPoolExecutor(4) as pool:
+        assert list(pool.map(load, masses)) == masses
