@@ -701,9 +701,11 @@ def loads(
 ):
     """The parachute family's call in the right-hand side: canopy state, cluster interference (or factor
     1 recorded for isolated canopies), canopy loads and apparent mass, included air, canopy contact.
-    Inlined into the right-hand side (numba IR), so it costs no call."""
-    canopy_state(t, P, I, tab, env, Rb, rb, vb, wb, cstate)
-    if ci_P[0] > 0.5:  # interference on
+    Inlined into the right-hand side (numba IR), so it costs no call. Without interference the
+    state is not formed ahead: `apply` forms each canopy's row before anything reads it (the same
+    numbers, once instead of twice)."""
+    if ci_P[0] > 0.5:  # interference on: it reads every canopy's state before any load is applied
+        canopy_state(t, P, I, tab, env, Rb, rb, vb, wb, cstate)
         cluster.interference(ci_P, cstate, rb, factor, F, T, out_i)
     else:  # isolated canopies: factor 1 (factor is never written), recorded as such
         for i in range(out_i.shape[0]):
