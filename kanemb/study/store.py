@@ -76,6 +76,7 @@ class StudyStore:
         self.study = study
         self.journal_path = self.path + ".journal"
         self.recovered = 0
+        self._handles = None  # (file, datasets...) of `_datasets`
         if restart:
             for p in (self.path, self.journal_path):
                 if os.path.exists(p):
@@ -239,9 +240,21 @@ class StudyStore:
         self._write_row(rec)
         self.f.flush()
 
+    def _datasets(self):
+        """(runs group's datasets by name, output datasets by column, columns whose units are set):
+        opened once per open file, since looking a dataset up by name costs about as much as
+        writing one element (a study's parent process writes a row per finished run)."""
+        if self._handles is None or self._handles[0] is not self.f:
+            g, go = self.f["runs"], self.f["outputs"]
+            runs = {name: g[name] for name in g}
+            outs = {c: go[dataset_name(c)] for c in self.study.columns if dataset_name(c) in go}
+            have_units = {c for c, ds in outs.items() if ds.attrs.get("units")}
+            self._handles = (self.f, runs, outs, have_units)
+        return self._handles[1:]
+
     def _write_row(self, rec: dict) -> None:
         i = int(rec["index"])
-        g = self.f["runs"]
+        g, go, have_units = self._datasets()
         g["status"][i] = rec["status"]
         g["error"][i] = rec.get("error", "") or ""
         g["attempts"][i] = int(rec.get("attempts", 1))
@@ -250,14 +263,14 @@ class StudyStore:
         g["worker"][i] = str(rec.get("worker", ""))
         g["sim_status"][i] = str(rec.get("sim_status", ""))
         g["t_final"][i] = float(rec.get("t_final", math.nan))
-        go = self.f["outputs"]
         for c in self.study.columns:
             v = (rec.get("outputs") or {}).get(c, math.nan)
-            go[dataset_name(c)][i] = math.nan if v is None else float(v)
+            go[c][i] = math.nan if v is None else float(v)
         for c, u in (rec.get("units") or {}).items():
-            ds = go.get(dataset_name(c))
-            if ds is not None and u and not ds.attrs.get("units"):
+            ds = go.get(c)
+            if ds is not None and u and c not in have_units:
                 ds.attrs["units"] = u
+                have_units.add(c)
         traj = rec.get("trajectory")
         if traj:
             name = f"run_{i:06d}"
