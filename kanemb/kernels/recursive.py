@@ -333,12 +333,28 @@ def aba(
             for b in range(a):
                 t -= Lf[col, b] * udot[ua + b]
             udot[col] = t / laa
-        for i in range(6):
-            for j in range(6):
-                t = W[o + 6 * i + j]
-                for a in range(nj):
-                    t -= W[ys + 6 * a + i] * W[ys + 6 * a + j]
-                W[ps + 6 * i + j] = t
+        # The sums over the joint's speeds unrolled for one and three speeds (revolute, prismatic;
+        # ball), in the same order as the loop: a loop of unknown trip count inside the 36 entries
+        # cost about 13 % of the recursion on a revolute chain.
+        if nj == 1:
+            for i in range(6):
+                yi = W[ys + i]
+                for j in range(6):
+                    W[ps + 6 * i + j] = W[o + 6 * i + j] - yi * W[ys + j]
+        elif nj == 3:
+            for i in range(6):
+                y0, y1, y2 = W[ys + i], W[ys + 6 + i], W[ys + 12 + i]
+                for j in range(6):
+                    t = W[o + 6 * i + j] - y0 * W[ys + j]
+                    t -= y1 * W[ys + 6 + j]
+                    W[ps + 6 * i + j] = t - y2 * W[ys + 12 + j]
+        else:
+            for i in range(6):
+                for j in range(6):
+                    t = W[o + 6 * i + j]
+                    for a in range(nj):
+                        t -= W[ys + 6 * a + i] * W[ys + 6 * a + j]
+                    W[ps + 6 * i + j] = t
         po = _PER_LINK * p
         f0 = W[o + 36]
         f1 = W[o + 37]
@@ -351,8 +367,11 @@ def aba(
             t = (W[ps + 6 * i] * c0 + W[ps + 6 * i + 1] * c1 + W[ps + 6 * i + 2] * c2) + (
                 W[ps + 6 * i + 3] * c3 + W[ps + 6 * i + 4] * c4 + W[ps + 6 * i + 5] * c5
             )
-            for a in range(nj):
-                t += W[ys + 6 * a + i] * udot[ua + a]
+            if nj == 1:
+                t += W[ys + i] * udot[ua]
+            else:
+                for a in range(nj):
+                    t += W[ys + 6 * a + i] * udot[ua + a]
             if i == 0:
                 pa0 = t
             elif i == 1:
