@@ -102,7 +102,10 @@ def assemble_dense(M, D):
     )
 
 
-@kernel
+# crba and ldl_solve are inlined (numba IR) into the right-hand side: a call passes their two dozen
+# arrays flattened (about 250 machine words), 3 % of the rigid 12-DoF right-hand side and 12 % of
+# a 3-link chain's.
+@kernel(inline="always")
 def crba(
     link_parent,
     link_uadr,
@@ -251,7 +254,7 @@ def crba(
             recursive.add_shifted(W, o, po, l0, l1, l2)
 
 
-@kernel
+@kernel(inline="always")
 def ldl_solve(Mm, rhs, L, dofpar, out):
     """Solve Mm out = rhs for SPD Mm on the tree's sparsity (no allocation): dofpar[a] is the speed
     that precedes speed a on its path to the root (-1 at a root), and row a of Mm has entries at
