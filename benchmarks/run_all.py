@@ -285,6 +285,9 @@ def main(argv=None):
         default=None,
         help="comma list of sections: rhs,scaling,descent,cold,check,study,prps_study,run_overhead,peers",
     )
+    ap.add_argument(
+        "--rounds", type=int, default=2, help="interleaved rounds of the scaling section (minimum over them)"
+    )
     ap.add_argument("-o", "--output", default=os.path.join(HERE, "results.json"))
     a = ap.parse_args(argv)
     reps = 60 if a.quick else 300
@@ -308,7 +311,7 @@ def main(argv=None):
     if "scaling" in only:
         from scaling import scaling
 
-        res["scaling"] = scaling(max(10, reps // 10), rounds=2)
+        res["scaling"] = scaling(max(10, reps // 10), rounds=a.rounds)
     if "descent" in only:
         res["descent"] = descent(3 if a.quick else 5)
     if "cold" in only:

@@ -4,7 +4,7 @@
 # Keys are the model file's key paths; parameters.* change the named parameters before evaluation,
 # so everything that depends on them (inertia, drag areas, geometry) follows.
 # Solver: the model file's dopri5 at rtol = atol = 1e-6. `method: ros34pw2` (the stiff Rosenbrock
-# W-method) is 1.5-1.8x slower here and at this tolerance less accurate on a few snatch peaks: in
+# W-method) is about 1.9x slower here and at this tolerance less accurate on a few snatch peaks: in
 # steady descent the steps are held by accuracy, not by the riser's stiffness (benchmarks/README.md,
 # "Studies of the real system"; a 1000-run variant: python benchmarks/prps_study.py).
 name: prps_dispersion
