@@ -165,6 +165,29 @@ def write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample):
 
 
 @kernel(inline="always")
+def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats):
+    """Before a step, for every method: at t_end, write the samples due exactly there and end the
+    call (DONE); end it too when the step budget is spent (MAX_STEPS) or the buffer has only its
+    reserve left (BUFFER_FULL). Returns (status, or -1 to take the step; next sample time [s]); on an
+    end, stats[3] holds the rows written."""
+    if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
+        while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
+            evaluate_state(t, x, M, D)
+            write_row(M, D, t, x, buf[nrow])
+            nrow += 1
+            t_sample += dt_sample
+        stats[3] = nrow
+        return DONE, t_sample
+    if stats[0] >= max_steps:
+        stats[3] = nrow
+        return MAX_STEPS, t_sample
+    if nrow >= buf.shape[0] - reserve:
+        stats[3] = nrow
+        return BUFFER_FULL, t_sample
+    return -1, t_sample
+
+
+@kernel(inline="always")
 def _end_step(
     M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
 ):
@@ -242,21 +265,11 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
         if ne > 0:
             event_values(M, D, t, x, g0)
     while True:
-        if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
-            # samples exactly at the end time
-            while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
-                evaluate_state(t, x, M, D)
-                write_row(M, D, t, x, buf[nrow])
-                nrow += 1
-                t_sample += dt_sample
-            stats[3] = nrow
-            return DONE, t, h, t_sample
-        if stats[0] >= max_steps:
-            stats[3] = nrow
-            return MAX_STEPS, t, h, t_sample
-        if nrow >= buf.shape[0] - reserve:
-            stats[3] = nrow
-            return BUFFER_FULL, t, h, t_sample
+        status, t_sample = _segment_end(
+            M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
+        )
+        if status >= 0:
+            return status, t, h, t_sample
         hh = min(h, t_end - t)
         # All stages go through ONE rhs call site: rhs is inlined, and every extra call site would
         # add a full copy of the right-hand side to this function (instruction-cache pressure).
@@ -484,20 +497,11 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
         book[3] = 0.0
         book[4] = 0.0
     while True:
-        if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
-            while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
-                evaluate_state(t, x, M, D)
-                write_row(M, D, t, x, buf[nrow])
-                nrow += 1
-                t_sample += dt_sample
-            stats[3] = nrow
-            return DONE, t, h, t_sample
-        if stats[0] >= max_steps:
-            stats[3] = nrow
-            return MAX_STEPS, t, h, t_sample
-        if nrow >= buf.shape[0] - reserve:
-            stats[3] = nrow
-            return BUFFER_FULL, t, h, t_sample
+        status, t_sample = _segment_end(
+            M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
+        )
+        if status >= 0:
+            return status, t, h, t_sample
         hh = min(h, t_end - t)
         if book[0] == 0.0 or book[1] >= JAC_MAX_AGE:
             nj = fd_jacobian(M, D, t, x, k1, J, xs, fs)
