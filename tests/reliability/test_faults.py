@@ -174,7 +174,9 @@ def test_a_run_past_the_size_limit_fails_and_says_how_to_raise_it():
 # ------------------------------------------------------------------------------------ 3. two writers
 def test_a_second_writer_is_refused_while_the_first_runs(drop, tmp_path):
     out = tmp_path / "o.h5"
-    first = popen_kanemb("run", drop, "-o", out, "--set", "solver.max_step=1e-5", "--quiet")
+    # steps small enough that the first run is still writing when the second starts (it is stopped
+    # below): with 1e-5 s the drop could finish first, in a few seconds, on a fast core
+    first = popen_kanemb("run", drop, "-o", out, "--set", "solver.max_step=1e-7", "--quiet")
     try:
         assert _wait_for(lambda: os.path.exists(str(out) + ".lock") and recmod._Lock.held(str(out)))
         r = cli("run", drop, "-o", out, "--overwrite", "--quiet")
