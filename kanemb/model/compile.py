@@ -37,14 +37,4 @@ def compile_system(system) -> Model:
 def model_of(p: PackedSystem) -> Model:
     """The Model of a packed system (`pack_system`'s result, or `kanemb.modelfile.loader.load_packed`'s):
     what `compile_system` makes, without packing again."""
-    return Model(
-        p.system,
-        p.arrays,
-        p.body_names,
-        p.body_link,
-        p.joint_info,
-        p.force_index,
-        p.links,
-        p.x0,
-        p.python_loads,
-    )
+    return Model.of_packed(p)

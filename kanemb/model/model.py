@@ -127,9 +127,13 @@ class Model(PackedSystem):
         (0.8, 0.5)
         """
         p = repack_forces(self, system, names)
-        if p is None:
-            return system.compile()
-        return Model(
+        return system.compile() if p is None else Model.of_packed(p)
+
+    @classmethod
+    def of_packed(cls, p) -> Model:
+        """The Model of a packed system (kanemb.description.packing.PackedSystem), without packing
+        again."""
+        return cls(
             p.system,
             p.arrays,
             p.body_names,
