@@ -165,6 +165,24 @@ def write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample):
 
 
 @kernel(inline="always")
+def _segment_start(M, D, t, x, k1, g0, stats):
+    """At the start of a call, for every adaptive method: clear the rows and event slots of stats;
+    unless the call resumes the previous one (stats[5] == 1), evaluate f at (t, x) into k1 and the
+    event values into g0. Returns (False if the mass matrix is singular there, True when this was
+    a fresh start)."""
+    stats[3] = 0
+    stats[4] = -1
+    if stats.shape[0] >= 6 and stats[5] != 0:
+        return True, False
+    if not rhs(t, x, M, D, k1):
+        return False, True
+    stats[2] += 1
+    if g0.shape[0] > 0:
+        event_values(M, D, t, x, g0)
+    return True, True
+
+
+@kernel(inline="always")
 def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats):
     """Before a step, for every method: at t_end, write the samples due exactly there and end the
     call (DONE); end it too when the step budget is spent (MAX_STEPS) or the buffer has only its
@@ -255,15 +273,9 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
     xs, xn = W[7], W[8]
     rc = W[9:14]
     nrow = 0
-    stats[3] = 0
-    stats[4] = -1
-    ne = g0.shape[0]
-    if stats.shape[0] < 6 or stats[5] == 0:
-        if not rhs(t, x, M, D, k1):
-            return SINGULAR, t, h, t_sample
-        stats[2] += 1
-        if ne > 0:
-            event_values(M, D, t, x, g0)
+    ok, _fresh = _segment_start(M, D, t, x, k1, g0, stats)
+    if not ok:
+        return SINGULAR, t, h, t_sample
     while True:
         status, t_sample = _segment_end(
             M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
@@ -484,15 +496,10 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
     piv = W[RW_WORK_ROWS + 2 * n]
     book = W[14:19, 0]  # [Jacobian valid, age, h of E, E valid, rejections in a row]
     nrow = 0
-    stats[3] = 0
-    stats[4] = -1
-    ne = g0.shape[0]
-    if stats.shape[0] < 6 or stats[5] == 0:
-        if not rhs(t, x, M, D, k1):
-            return SINGULAR, t, h, t_sample
-        stats[2] += 1
-        if ne > 0:
-            event_values(M, D, t, x, g0)
+    ok, fresh = _segment_start(M, D, t, x, k1, g0, stats)
+    if not ok:
+        return SINGULAR, t, h, t_sample
+    if fresh:
         book[0] = 0.0
         book[3] = 0.0
         book[4] = 0.0
