@@ -23,9 +23,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 
+from scaling import rhs_inlined_loop, rhs_loop  # noqa: E402  (the loops compiled like the integrators)
+
 import models  # noqa: E402
-from kanemb.kernels.jit import kernel  # noqa: E402
-from kanemb.kernels.rhs import rhs, rhs_body  # noqa: E402
+from kanemb.kernels.rhs import rhs  # noqa: E402
 
 TARGETS = {
     "prps_rhs_us": 5.0,
@@ -35,27 +36,6 @@ TARGETS = {
     "cold_start_warm_cache_s": 2.0,
     "study_1000_s": 60.0,
 }
-
-
-@kernel(cache=False)  # compiled like the integrators: without numba's reference counting
-def _rhs_loop(n, x, M, D, xd):
-    s = 0.0
-    for _i in range(n):
-        x[0] += 1e-12  # defeat hoisting; q0 is a position, the value is irrelevant
-        rhs(0.5, x, M, D, xd)
-        s += xd[-1]
-    return s
-
-
-@kernel(cache=False)
-def _rhs_inlined_loop(n, x, M, D, xd):
-    """The right-hand side as the integrators evaluate it: inlined at the call site (`rhs_body`)."""
-    s = 0.0
-    for _i in range(n):
-        x[0] += 1e-12
-        rhs_body(0.5, x, M, D, xd)
-        s += xd[-1]
-    return s
 
 
 def best_time(fn, n, reps):
@@ -88,8 +68,8 @@ def rhs_cost(system, reps, rounds=10):
     xd = np.zeros_like(x)
     out = np.zeros_like(x)
     fns = {
-        "njit_us": (lambda n: _rhs_loop(n, x, M, D, xd), 300, max(1, reps // rounds)),
-        "inlined_us": (lambda n: _rhs_inlined_loop(n, x, M, D, xd), 300, max(1, reps // rounds)),
+        "njit_us": (lambda n: rhs_loop(n, x, M, D, xd), 300, max(1, reps // rounds)),
+        "inlined_us": (lambda n: rhs_inlined_loop(n, x, M, D, xd), 300, max(1, reps // rounds)),
         "python_xdot_us": (
             lambda n: [m.xdot(0.5, x, D) for _ in range(n)],
             200,

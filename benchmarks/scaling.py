@@ -24,7 +24,7 @@ CLUSTER_N = (2, 3, 4, 5, 6, 8)
 
 
 @kernel(cache=False)  # as the integrators call it: compiled without numba's reference counting
-def _rhs_loop(n, x, M, D, xd):
+def rhs_loop(n, x, M, D, xd):
     s = 0.0
     for _i in range(n):
         x[0] += 1e-12  # defeat hoisting; the value is irrelevant
@@ -34,7 +34,7 @@ def _rhs_loop(n, x, M, D, xd):
 
 
 @kernel(cache=False)
-def _rhs_inlined_loop(n, x, M, D, xd):
+def rhs_inlined_loop(n, x, M, D, xd):
     """As the integrators evaluate it: inlined at the call site (`rhs_body`)."""
     s = 0.0
     for _i in range(n):
@@ -70,9 +70,9 @@ def kanemb_costs(system, reps):
         if setting == "auto":
             out.update(nu=m.nu, links=int(M.link_parent.shape[0]))
             out["recursive_chosen"] = bool(M.dyn_path == PATH_RECURSIVE)
-        out[key] = _best(lambda k: _rhs_loop(k, x, M, D, xd), n, reps)  # noqa: B023 (called at once)
+        out[key] = _best(lambda k: rhs_loop(k, x, M, D, xd), n, reps)  # noqa: B023 (called at once)
         if setting == "auto":
-            out["rhs_inlined_us"] = _best(lambda k: _rhs_inlined_loop(k, x, M, D, xd), n, reps)  # noqa: B023
+            out["rhs_inlined_us"] = _best(lambda k: rhs_inlined_loop(k, x, M, D, xd), n, reps)  # noqa: B023
     return out
 
 
