@@ -62,6 +62,35 @@ def _burning_cluster():
     return s.compile()
 
 
+def _rigid_branch_beside_apparent_mass():
+    """The PRPS with a rigid two-link branch on the canopy and one on the payload: the canopy's and
+    the payload's composite inertias are general 6x6 (the canopy carries apparent mass) and receive
+    the rigid branches' composites in the 10-number form of a rigid body
+    (kanemb.kernels.dynamics.crba). The canopy's ball joint columns have a linear part (its CM is
+    off the joint), so every block of the canopy's composite enters the mass matrix."""
+    s = prps_system(open_at_start=False, t_line_stretch=0.0)
+    s.add_body(kb.Body("arm", mass=3.0, inertia=[0.4, 0.3, 0.2], cm=[0.1, -0.2, -0.6]))
+    s.add_body(kb.Body("tip", mass=1.5, inertia=[0.05, 0.08, 0.06], cm=[0.3, 0.1, -0.2]))
+    s.add_joint(
+        kb.Joint(
+            "arm_pin",
+            type="revolute",
+            parent="canopy",
+            child="arm",
+            axis=[0.3, 1.0, 0.2],
+            parent_point=[0.2, 0.1, -0.3],
+            child_point=[0.0, 0.1, 0.4],
+        )
+    )
+    s.add_joint(kb.Joint("tip_ball", type="ball", parent="arm", child="tip", parent_point=[0.0, 0.3, -1.0]))
+    s.add_body(kb.Body("box", mass=2.0, inertia=[0.1, 0.2, 0.15], cm=[0.2, 0.0, 0.1]))
+    s.add_joint(kb.Joint("box_slide", type="prismatic", parent="payload", child="box", axis=[0.0, 0.6, 0.8]))
+    m = s.compile()
+    sub = m.arrays.link_sub_added
+    assert sub[0] and not sub[m.arrays.link_parent.shape[0] - 1]  # both forms are in this tree
+    return m
+
+
 CASES = {
     "revolute chain": lambda: chain(7, "revolute", seed=21),
     "ball chain": lambda: chain(5, "ball", seed=22),
@@ -70,6 +99,7 @@ CASES = {
         open_at_start=False, t_line_stretch=0.0
     ).compile(),
     "cluster of 3 (tree)": lambda: tree_cluster(3),
+    "rigid branch beside apparent mass": _rigid_branch_beside_apparent_mass,
     "cluster of 3 with a mass flow (Idot, mdot)": lambda: _burning_cluster(),
 }
 
@@ -94,7 +124,7 @@ def test_assembly_on_the_tree_is_the_documented_sum(name):
         assert np.abs(D.rhs - rref).max() <= 1e-12 * max(np.abs(rref).max(), 1.0), name
         # and udot solves the full matrix: Mref udot = rref
         assert np.abs(Mref @ D.udot - rref).max() <= 1e-11 * max(np.abs(rref).max(), 1.0), name
-    if name.startswith("PRPS"):
+    if name.startswith("PRPS") or "apparent" in name:
         assert seen_added
     if "mass flow" in name:
         assert seen_idot
