@@ -121,6 +121,97 @@ def add_shifted(W, src, dst, l0, l1, l2):
         W[src + 34],
         W[src + 35],
     )
+    add_shifted_values(
+        W,
+        dst,
+        l0,
+        l1,
+        l2,
+        s00,
+        s01,
+        s02,
+        s03,
+        s04,
+        s05,
+        s10,
+        s11,
+        s12,
+        s13,
+        s14,
+        s15,
+        s20,
+        s21,
+        s22,
+        s23,
+        s24,
+        s25,
+        s30,
+        s31,
+        s32,
+        s33,
+        s34,
+        s35,
+        s40,
+        s41,
+        s42,
+        s43,
+        s44,
+        s45,
+        s50,
+        s51,
+        s52,
+        s53,
+        s54,
+        s55,
+    )
+
+
+@kernel
+def add_shifted_values(
+    W,
+    dst,
+    l0,
+    l1,
+    l2,
+    s00,
+    s01,
+    s02,
+    s03,
+    s04,
+    s05,
+    s10,
+    s11,
+    s12,
+    s13,
+    s14,
+    s15,
+    s20,
+    s21,
+    s22,
+    s23,
+    s24,
+    s25,
+    s30,
+    s31,
+    s32,
+    s33,
+    s34,
+    s35,
+    s40,
+    s41,
+    s42,
+    s43,
+    s44,
+    s45,
+    s50,
+    s51,
+    s52,
+    s53,
+    s54,
+    s55,
+):
+    """W[dst] (6x6, row-major) += X^T S X for S given entry by entry (row-major), X as in
+    `add_shifted`."""
     m03 = s03 - (s01 * l2 - s02 * l1)
     m04 = s04 - (s02 * l0 - s00 * l2)
     m05 = s05 - (s00 * l1 - s01 * l0)
@@ -333,28 +424,210 @@ def aba(
             for b in range(a):
                 t -= Lf[col, b] * udot[ua + b]
             udot[col] = t / laa
-        # The sums over the joint's speeds unrolled for one and three speeds (revolute, prismatic;
-        # ball), in the same order as the loop: a loop of unknown trip count inside the 36 entries
-        # cost about 13 % of the recursion on a revolute chain.
-        if nj == 1:
-            for i in range(6):
-                yi = W[ys + i]
-                for j in range(6):
-                    W[ps + 6 * i + j] = W[o + 6 * i + j] - yi * W[ys + j]
-        elif nj == 3:
-            for i in range(6):
-                y0, y1, y2 = W[ys + i], W[ys + 6 + i], W[ys + 12 + i]
-                for j in range(6):
-                    t = W[o + 6 * i + j] - y0 * W[ys + j]
-                    t -= y1 * W[ys + 6 + j]
-                    W[ps + 6 * i + j] = t - y2 * W[ys + 12 + j]
-        else:
-            for i in range(6):
-                for j in range(6):
-                    t = W[o + 6 * i + j]
-                    for a in range(nj):
-                        t -= W[ys + 6 * a + i] * W[ys + 6 * a + j]
-                    W[ps + 6 * i + j] = t
+        # Projection, projected bias and the parent's update. For one and three speeds (revolute,
+        # prismatic; ball) written out in scalar locals, in the same order of operations as the
+        # loop below: the projected inertia then never goes through W (its 36 stores and two
+        # reloads were about a quarter of the recursion on a revolute chain).
+        if nj == 1 or nj == 3:
+            if nj == 1:
+                y00, y01, y02, y03, y04, y05 = (
+                    W[ys + 0],
+                    W[ys + 1],
+                    W[ys + 2],
+                    W[ys + 3],
+                    W[ys + 4],
+                    W[ys + 5],
+                )
+                z0 = udot[ua]
+                p00 = W[o + 0] - y00 * y00
+                p01 = W[o + 1] - y00 * y01
+                p02 = W[o + 2] - y00 * y02
+                p03 = W[o + 3] - y00 * y03
+                p04 = W[o + 4] - y00 * y04
+                p05 = W[o + 5] - y00 * y05
+                p10 = W[o + 6] - y01 * y00
+                p11 = W[o + 7] - y01 * y01
+                p12 = W[o + 8] - y01 * y02
+                p13 = W[o + 9] - y01 * y03
+                p14 = W[o + 10] - y01 * y04
+                p15 = W[o + 11] - y01 * y05
+                p20 = W[o + 12] - y02 * y00
+                p21 = W[o + 13] - y02 * y01
+                p22 = W[o + 14] - y02 * y02
+                p23 = W[o + 15] - y02 * y03
+                p24 = W[o + 16] - y02 * y04
+                p25 = W[o + 17] - y02 * y05
+                p30 = W[o + 18] - y03 * y00
+                p31 = W[o + 19] - y03 * y01
+                p32 = W[o + 20] - y03 * y02
+                p33 = W[o + 21] - y03 * y03
+                p34 = W[o + 22] - y03 * y04
+                p35 = W[o + 23] - y03 * y05
+                p40 = W[o + 24] - y04 * y00
+                p41 = W[o + 25] - y04 * y01
+                p42 = W[o + 26] - y04 * y02
+                p43 = W[o + 27] - y04 * y03
+                p44 = W[o + 28] - y04 * y04
+                p45 = W[o + 29] - y04 * y05
+                p50 = W[o + 30] - y05 * y00
+                p51 = W[o + 31] - y05 * y01
+                p52 = W[o + 32] - y05 * y02
+                p53 = W[o + 33] - y05 * y03
+                p54 = W[o + 34] - y05 * y04
+                p55 = W[o + 35] - y05 * y05
+                q0 = ((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y00 * z0
+                q1 = ((p10 * c0 + p11 * c1 + p12 * c2) + (p13 * c3 + p14 * c4 + p15 * c5)) + y01 * z0
+                q2 = ((p20 * c0 + p21 * c1 + p22 * c2) + (p23 * c3 + p24 * c4 + p25 * c5)) + y02 * z0
+                q3 = ((p30 * c0 + p31 * c1 + p32 * c2) + (p33 * c3 + p34 * c4 + p35 * c5)) + y03 * z0
+                q4 = ((p40 * c0 + p41 * c1 + p42 * c2) + (p43 * c3 + p44 * c4 + p45 * c5)) + y04 * z0
+                q5 = ((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y05 * z0
+            else:
+                y00, y01, y02, y03, y04, y05 = (
+                    W[ys + 0],
+                    W[ys + 1],
+                    W[ys + 2],
+                    W[ys + 3],
+                    W[ys + 4],
+                    W[ys + 5],
+                )
+                y10, y11, y12, y13, y14, y15 = (
+                    W[ys + 6],
+                    W[ys + 7],
+                    W[ys + 8],
+                    W[ys + 9],
+                    W[ys + 10],
+                    W[ys + 11],
+                )
+                y20, y21, y22, y23, y24, y25 = (
+                    W[ys + 12],
+                    W[ys + 13],
+                    W[ys + 14],
+                    W[ys + 15],
+                    W[ys + 16],
+                    W[ys + 17],
+                )
+                z0, z1, z2 = udot[ua], udot[ua + 1], udot[ua + 2]
+                p00 = ((W[o + 0] - y00 * y00) - y10 * y10) - y20 * y20
+                p01 = ((W[o + 1] - y00 * y01) - y10 * y11) - y20 * y21
+                p02 = ((W[o + 2] - y00 * y02) - y10 * y12) - y20 * y22
+                p03 = ((W[o + 3] - y00 * y03) - y10 * y13) - y20 * y23
+                p04 = ((W[o + 4] - y00 * y04) - y10 * y14) - y20 * y24
+                p05 = ((W[o + 5] - y00 * y05) - y10 * y15) - y20 * y25
+                p10 = ((W[o + 6] - y01 * y00) - y11 * y10) - y21 * y20
+                p11 = ((W[o + 7] - y01 * y01) - y11 * y11) - y21 * y21
+                p12 = ((W[o + 8] - y01 * y02) - y11 * y12) - y21 * y22
+                p13 = ((W[o + 9] - y01 * y03) - y11 * y13) - y21 * y23
+                p14 = ((W[o + 10] - y01 * y04) - y11 * y14) - y21 * y24
+                p15 = ((W[o + 11] - y01 * y05) - y11 * y15) - y21 * y25
+                p20 = ((W[o + 12] - y02 * y00) - y12 * y10) - y22 * y20
+                p21 = ((W[o + 13] - y02 * y01) - y12 * y11) - y22 * y21
+                p22 = ((W[o + 14] - y02 * y02) - y12 * y12) - y22 * y22
+                p23 = ((W[o + 15] - y02 * y03) - y12 * y13) - y22 * y23
+                p24 = ((W[o + 16] - y02 * y04) - y12 * y14) - y22 * y24
+                p25 = ((W[o + 17] - y02 * y05) - y12 * y15) - y22 * y25
+                p30 = ((W[o + 18] - y03 * y00) - y13 * y10) - y23 * y20
+                p31 = ((W[o + 19] - y03 * y01) - y13 * y11) - y23 * y21
+                p32 = ((W[o + 20] - y03 * y02) - y13 * y12) - y23 * y22
+                p33 = ((W[o + 21] - y03 * y03) - y13 * y13) - y23 * y23
+                p34 = ((W[o + 22] - y03 * y04) - y13 * y14) - y23 * y24
+                p35 = ((W[o + 23] - y03 * y05) - y13 * y15) - y23 * y25
+                p40 = ((W[o + 24] - y04 * y00) - y14 * y10) - y24 * y20
+                p41 = ((W[o + 25] - y04 * y01) - y14 * y11) - y24 * y21
+                p42 = ((W[o + 26] - y04 * y02) - y14 * y12) - y24 * y22
+                p43 = ((W[o + 27] - y04 * y03) - y14 * y13) - y24 * y23
+                p44 = ((W[o + 28] - y04 * y04) - y14 * y14) - y24 * y24
+                p45 = ((W[o + 29] - y04 * y05) - y14 * y15) - y24 * y25
+                p50 = ((W[o + 30] - y05 * y00) - y15 * y10) - y25 * y20
+                p51 = ((W[o + 31] - y05 * y01) - y15 * y11) - y25 * y21
+                p52 = ((W[o + 32] - y05 * y02) - y15 * y12) - y25 * y22
+                p53 = ((W[o + 33] - y05 * y03) - y15 * y13) - y25 * y23
+                p54 = ((W[o + 34] - y05 * y04) - y15 * y14) - y25 * y24
+                p55 = ((W[o + 35] - y05 * y05) - y15 * y15) - y25 * y25
+                q0 = (
+                    (((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y00 * z0)
+                    + y10 * z1
+                ) + y20 * z2
+                q1 = (
+                    (((p10 * c0 + p11 * c1 + p12 * c2) + (p13 * c3 + p14 * c4 + p15 * c5)) + y01 * z0)
+                    + y11 * z1
+                ) + y21 * z2
+                q2 = (
+                    (((p20 * c0 + p21 * c1 + p22 * c2) + (p23 * c3 + p24 * c4 + p25 * c5)) + y02 * z0)
+                    + y12 * z1
+                ) + y22 * z2
+                q3 = (
+                    (((p30 * c0 + p31 * c1 + p32 * c2) + (p33 * c3 + p34 * c4 + p35 * c5)) + y03 * z0)
+                    + y13 * z1
+                ) + y23 * z2
+                q4 = (
+                    (((p40 * c0 + p41 * c1 + p42 * c2) + (p43 * c3 + p44 * c4 + p45 * c5)) + y04 * z0)
+                    + y14 * z1
+                ) + y24 * z2
+                q5 = (
+                    (((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y05 * z0)
+                    + y15 * z1
+                ) + y25 * z2
+            po = _PER_LINK * p
+            f0 = W[o + 36] + q0
+            f1 = W[o + 37] + q1
+            f2 = W[o + 38] + q2
+            W[po + 36] += f0
+            W[po + 37] += f1
+            W[po + 38] += f2
+            W[po + 39] += (W[o + 39] + q3) + (l1 * f2 - l2 * f1)
+            W[po + 40] += (W[o + 40] + q4) + (l2 * f0 - l0 * f2)
+            W[po + 41] += (W[o + 41] + q5) + (l0 * f1 - l1 * f0)
+            add_shifted_values(
+                W,
+                po,
+                l0,
+                l1,
+                l2,
+                p00,
+                p01,
+                p02,
+                p03,
+                p04,
+                p05,
+                p10,
+                p11,
+                p12,
+                p13,
+                p14,
+                p15,
+                p20,
+                p21,
+                p22,
+                p23,
+                p24,
+                p25,
+                p30,
+                p31,
+                p32,
+                p33,
+                p34,
+                p35,
+                p40,
+                p41,
+                p42,
+                p43,
+                p44,
+                p45,
+                p50,
+                p51,
+                p52,
+                p53,
+                p54,
+                p55,
+            )
+            continue
+        # any other number of speeds: the projected inertia in W's scratch
+        for i in range(6):
+            for j in range(6):
+                t = W[o + 6 * i + j]
+                for a in range(nj):
+                    t -= W[ys + 6 * a + i] * W[ys + 6 * a + j]
+                W[ps + 6 * i + j] = t
         po = _PER_LINK * p
         f0 = W[o + 36]
         f1 = W[o + 37]
@@ -367,11 +640,8 @@ def aba(
             t = (W[ps + 6 * i] * c0 + W[ps + 6 * i + 1] * c1 + W[ps + 6 * i + 2] * c2) + (
                 W[ps + 6 * i + 3] * c3 + W[ps + 6 * i + 4] * c4 + W[ps + 6 * i + 5] * c5
             )
-            if nj == 1:
-                t += W[ys + i] * udot[ua]
-            else:
-                for a in range(nj):
-                    t += W[ys + 6 * a + i] * udot[ua + a]
+            for a in range(nj):
+                t += W[ys + 6 * a + i] * udot[ua + a]
             if i == 0:
                 pa0 = t
             elif i == 1:
