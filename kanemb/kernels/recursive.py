@@ -424,11 +424,11 @@ def aba(
             for b in range(a):
                 t -= Lf[col, b] * udot[ua + b]
             udot[col] = t / laa
-        # Projection, projected bias and the parent's update. For one and three speeds (revolute,
-        # prismatic; ball) written out in scalar locals, in the same order of operations as the
-        # loop below: the projected inertia then never goes through W (its 36 stores and two
+        # Projection, projected bias and the parent's update. For one to three speeds (revolute,
+        # prismatic; universal; ball) written out in scalar locals, in the same order of operations
+        # as the loop below: the projected inertia then never goes through W (its 36 stores and two
         # reloads were about a quarter of the recursion on a revolute chain).
-        if nj == 1 or nj == 3:
+        if nj >= 1 and nj <= 3:
             if nj == 1:
                 y00, y01, y02, y03, y04, y05 = (
                     W[ys + 0],
@@ -481,6 +481,78 @@ def aba(
                 q3 = ((p30 * c0 + p31 * c1 + p32 * c2) + (p33 * c3 + p34 * c4 + p35 * c5)) + y03 * z0
                 q4 = ((p40 * c0 + p41 * c1 + p42 * c2) + (p43 * c3 + p44 * c4 + p45 * c5)) + y04 * z0
                 q5 = ((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y05 * z0
+            elif nj == 2:
+                y00, y01, y02, y03, y04, y05 = (
+                    W[ys + 0],
+                    W[ys + 1],
+                    W[ys + 2],
+                    W[ys + 3],
+                    W[ys + 4],
+                    W[ys + 5],
+                )
+                y10, y11, y12, y13, y14, y15 = (
+                    W[ys + 6],
+                    W[ys + 7],
+                    W[ys + 8],
+                    W[ys + 9],
+                    W[ys + 10],
+                    W[ys + 11],
+                )
+                z0, z1 = udot[ua], udot[ua + 1]
+                p00 = (W[o + 0] - y00 * y00) - y10 * y10
+                p01 = (W[o + 1] - y00 * y01) - y10 * y11
+                p02 = (W[o + 2] - y00 * y02) - y10 * y12
+                p03 = (W[o + 3] - y00 * y03) - y10 * y13
+                p04 = (W[o + 4] - y00 * y04) - y10 * y14
+                p05 = (W[o + 5] - y00 * y05) - y10 * y15
+                p10 = (W[o + 6] - y01 * y00) - y11 * y10
+                p11 = (W[o + 7] - y01 * y01) - y11 * y11
+                p12 = (W[o + 8] - y01 * y02) - y11 * y12
+                p13 = (W[o + 9] - y01 * y03) - y11 * y13
+                p14 = (W[o + 10] - y01 * y04) - y11 * y14
+                p15 = (W[o + 11] - y01 * y05) - y11 * y15
+                p20 = (W[o + 12] - y02 * y00) - y12 * y10
+                p21 = (W[o + 13] - y02 * y01) - y12 * y11
+                p22 = (W[o + 14] - y02 * y02) - y12 * y12
+                p23 = (W[o + 15] - y02 * y03) - y12 * y13
+                p24 = (W[o + 16] - y02 * y04) - y12 * y14
+                p25 = (W[o + 17] - y02 * y05) - y12 * y15
+                p30 = (W[o + 18] - y03 * y00) - y13 * y10
+                p31 = (W[o + 19] - y03 * y01) - y13 * y11
+                p32 = (W[o + 20] - y03 * y02) - y13 * y12
+                p33 = (W[o + 21] - y03 * y03) - y13 * y13
+                p34 = (W[o + 22] - y03 * y04) - y13 * y14
+                p35 = (W[o + 23] - y03 * y05) - y13 * y15
+                p40 = (W[o + 24] - y04 * y00) - y14 * y10
+                p41 = (W[o + 25] - y04 * y01) - y14 * y11
+                p42 = (W[o + 26] - y04 * y02) - y14 * y12
+                p43 = (W[o + 27] - y04 * y03) - y14 * y13
+                p44 = (W[o + 28] - y04 * y04) - y14 * y14
+                p45 = (W[o + 29] - y04 * y05) - y14 * y15
+                p50 = (W[o + 30] - y05 * y00) - y15 * y10
+                p51 = (W[o + 31] - y05 * y01) - y15 * y11
+                p52 = (W[o + 32] - y05 * y02) - y15 * y12
+                p53 = (W[o + 33] - y05 * y03) - y15 * y13
+                p54 = (W[o + 34] - y05 * y04) - y15 * y14
+                p55 = (W[o + 35] - y05 * y05) - y15 * y15
+                q0 = (
+                    ((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y00 * z0
+                ) + y10 * z1
+                q1 = (
+                    ((p10 * c0 + p11 * c1 + p12 * c2) + (p13 * c3 + p14 * c4 + p15 * c5)) + y01 * z0
+                ) + y11 * z1
+                q2 = (
+                    ((p20 * c0 + p21 * c1 + p22 * c2) + (p23 * c3 + p24 * c4 + p25 * c5)) + y02 * z0
+                ) + y12 * z1
+                q3 = (
+                    ((p30 * c0 + p31 * c1 + p32 * c2) + (p33 * c3 + p34 * c4 + p35 * c5)) + y03 * z0
+                ) + y13 * z1
+                q4 = (
+                    ((p40 * c0 + p41 * c1 + p42 * c2) + (p43 * c3 + p44 * c4 + p45 * c5)) + y04 * z0
+                ) + y14 * z1
+                q5 = (
+                    ((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y05 * z0
+                ) + y15 * z1
             else:
                 y00, y01, y02, y03, y04, y05 = (
                     W[ys + 0],
