@@ -361,6 +361,145 @@ def aba(
             c3 -= b3
             c4 -= b4
             c5 -= b5
+        # One unlocked speed (revolute, prismatic: the chains) written out whole in scalar locals, with
+        # the same operations in the same order as the general code below: the articulated inertia
+        # is read from W once, and U, D's factor, Y and z never go through memory.
+        if nj == 1 and not locked[ua]:
+            a00, a01, a02, a03, a04, a05 = W[o + 0], W[o + 1], W[o + 2], W[o + 3], W[o + 4], W[o + 5]
+            a10, a11, a12, a13, a14, a15 = W[o + 6], W[o + 7], W[o + 8], W[o + 9], W[o + 10], W[o + 11]
+            a20, a21, a22, a23, a24, a25 = W[o + 12], W[o + 13], W[o + 14], W[o + 15], W[o + 16], W[o + 17]
+            a30, a31, a32, a33, a34, a35 = W[o + 18], W[o + 19], W[o + 20], W[o + 21], W[o + 22], W[o + 23]
+            a40, a41, a42, a43, a44, a45 = W[o + 24], W[o + 25], W[o + 26], W[o + 27], W[o + 28], W[o + 29]
+            a50, a51, a52, a53, a54, a55 = W[o + 30], W[o + 31], W[o + 32], W[o + 33], W[o + 34], W[o + 35]
+            s0, s1, s2 = Vp[k, 0, ua], Vp[k, 1, ua], Vp[k, 2, ua]
+            s3, s4, s5 = Om[k, 0, ua], Om[k, 1, ua], Om[k, 2, ua]
+            u0 = (a00 * s0 + a01 * s1 + a02 * s2) + (a03 * s3 + a04 * s4 + a05 * s5)
+            u1 = (a10 * s0 + a11 * s1 + a12 * s2) + (a13 * s3 + a14 * s4 + a15 * s5)
+            u2 = (a20 * s0 + a21 * s1 + a22 * s2) + (a23 * s3 + a24 * s4 + a25 * s5)
+            u3 = (a30 * s0 + a31 * s1 + a32 * s2) + (a33 * s3 + a34 * s4 + a35 * s5)
+            u4 = (a40 * s0 + a41 * s1 + a42 * s2) + (a43 * s3 + a44 * s4 + a45 * s5)
+            u5 = (a50 * s0 + a51 * s1 + a52 * s2) + (a53 * s3 + a54 * s4 + a55 * s5)
+            U[ua, 0], U[ua, 1], U[ua, 2], U[ua, 3], U[ua, 4], U[ua, 5] = u0, u1, u2, u3, u4, u5
+            uu = Q[ua] - (
+                (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
+                + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
+            )
+            uj[ua] = uu
+            dd = (s0 * u0 + s1 * u1) + ((s2 * u2 + s3 * u3) + (s4 * u4 + s5 * u5))
+            Mdiag[ua, ua] = dd
+            if not dd > 0.0:
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[ua, ua] = 0.0
+                return False
+            laa = math.sqrt(dd)
+            Lf[ua, 0] = laa
+            if p < 0:
+                continue
+            y0 = u0 / laa
+            y1 = u1 / laa
+            y2 = u2 / laa
+            y3 = u3 / laa
+            y4 = u4 / laa
+            y5 = u5 / laa
+            z0 = uu / laa
+            udot[ua] = z0
+            p00 = a00 - y0 * y0
+            p01 = a01 - y0 * y1
+            p02 = a02 - y0 * y2
+            p03 = a03 - y0 * y3
+            p04 = a04 - y0 * y4
+            p05 = a05 - y0 * y5
+            p10 = a10 - y1 * y0
+            p11 = a11 - y1 * y1
+            p12 = a12 - y1 * y2
+            p13 = a13 - y1 * y3
+            p14 = a14 - y1 * y4
+            p15 = a15 - y1 * y5
+            p20 = a20 - y2 * y0
+            p21 = a21 - y2 * y1
+            p22 = a22 - y2 * y2
+            p23 = a23 - y2 * y3
+            p24 = a24 - y2 * y4
+            p25 = a25 - y2 * y5
+            p30 = a30 - y3 * y0
+            p31 = a31 - y3 * y1
+            p32 = a32 - y3 * y2
+            p33 = a33 - y3 * y3
+            p34 = a34 - y3 * y4
+            p35 = a35 - y3 * y5
+            p40 = a40 - y4 * y0
+            p41 = a41 - y4 * y1
+            p42 = a42 - y4 * y2
+            p43 = a43 - y4 * y3
+            p44 = a44 - y4 * y4
+            p45 = a45 - y4 * y5
+            p50 = a50 - y5 * y0
+            p51 = a51 - y5 * y1
+            p52 = a52 - y5 * y2
+            p53 = a53 - y5 * y3
+            p54 = a54 - y5 * y4
+            p55 = a55 - y5 * y5
+            q0 = ((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y0 * z0
+            q1 = ((p10 * c0 + p11 * c1 + p12 * c2) + (p13 * c3 + p14 * c4 + p15 * c5)) + y1 * z0
+            q2 = ((p20 * c0 + p21 * c1 + p22 * c2) + (p23 * c3 + p24 * c4 + p25 * c5)) + y2 * z0
+            q3 = ((p30 * c0 + p31 * c1 + p32 * c2) + (p33 * c3 + p34 * c4 + p35 * c5)) + y3 * z0
+            q4 = ((p40 * c0 + p41 * c1 + p42 * c2) + (p43 * c3 + p44 * c4 + p45 * c5)) + y4 * z0
+            q5 = ((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y5 * z0
+            po = _PER_LINK * p
+            f0 = W[o + 36] + q0
+            f1 = W[o + 37] + q1
+            f2 = W[o + 38] + q2
+            W[po + 36] += f0
+            W[po + 37] += f1
+            W[po + 38] += f2
+            W[po + 39] += (W[o + 39] + q3) + (l1 * f2 - l2 * f1)
+            W[po + 40] += (W[o + 40] + q4) + (l2 * f0 - l0 * f2)
+            W[po + 41] += (W[o + 41] + q5) + (l0 * f1 - l1 * f0)
+            add_shifted_values(
+                W,
+                po,
+                l0,
+                l1,
+                l2,
+                p00,
+                p01,
+                p02,
+                p03,
+                p04,
+                p05,
+                p10,
+                p11,
+                p12,
+                p13,
+                p14,
+                p15,
+                p20,
+                p21,
+                p22,
+                p23,
+                p24,
+                p25,
+                p30,
+                p31,
+                p32,
+                p33,
+                p34,
+                p35,
+                p40,
+                p41,
+                p42,
+                p43,
+                p44,
+                p45,
+                p50,
+                p51,
+                p52,
+                p53,
+                p54,
+                p55,
+            )
+            continue
         # U = IA S, D = S^T U (lower triangle into Lf), u = Q - S^T pA; a locked column of S is zero
         for a in range(nj):
             col = ua + a
