@@ -33,8 +33,8 @@ from kanemb.forces.registry import FAMILIES, OUTPUT_SLOT
 
 _LINK_FIELDS = (
     "nq nu link_parent link_type link_qadr link_uadr link_nq link_nu link_sp link_Rpf link_sc link_Rcf "
-    "link_ax1 link_ax2 link_mass link_inertia link_body link_has_added link_sub_added sup_ptr sup_idx "
-    "locked0 env qgain "
+    "link_frames_eye link_ax1 link_ax2 link_mass link_inertia link_body link_has_added link_sub_added sup_ptr "
+    "sup_idx locked0 env qgain "
     "dyn_path"
 )
 _FORCE_FIELDS = " ".join(name for fam in FAMILIES for name in fam.arrays)
@@ -206,6 +206,12 @@ def pack_system(system, tabulate: bool = True) -> PackedSystem:
         link_Rpf=np.array([L["Rpf"] for L in links], dtype=float).reshape(nl, 3, 3),
         link_sc=np.array([L["sc"] for L in links], dtype=float).reshape(nl, 3),
         link_Rcf=np.array([L["Rcf"] for L in links], dtype=float).reshape(nl, 3, 3),
+        # per link: the parent-side and the child-side joint frames are the identity (kinematics
+        # then skips their products: most joints are not rotated against their bodies)
+        link_frames_eye=np.array(
+            [[np.array_equal(L["Rpf"], np.eye(3)), np.array_equal(L["Rcf"], np.eye(3))] for L in links],
+            dtype=np.bool_,
+        ).reshape(nl, 2),
         link_ax1=np.array([L["ax1"] for L in links], dtype=float).reshape(nl, 3),
         link_ax2=np.array([L["ax2"] for L in links], dtype=float).reshape(nl, 3),
         link_mass=np.array([L["mass"] for L in links], dtype=float),

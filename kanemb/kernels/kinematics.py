@@ -86,6 +86,7 @@ def forward_kinematics(M, D, x, full=True):
     # array fields bound once, outside the loops
     link_Rcf = M.link_Rcf
     link_Rpf = M.link_Rpf
+    link_frames_eye = M.link_frames_eye
     link_ax1 = M.link_ax1
     link_ax2 = M.link_ax2
     link_nu = M.link_nu
@@ -121,9 +122,12 @@ def forward_kinematics(M, D, x, full=True):
         sp0, sp1, sp2 = link_sp[k, 0], link_sp[k, 1], link_sp[k, 2]
         if p >= 0:
             p00, p01, p02, p10, p11, p12, p20, p21, p22 = load33(R, p)
-            g00, g01, g02, g10, g11, g12, g20, g21, g22 = mul33(
-                p00, p01, p02, p10, p11, p12, p20, p21, p22, f00, f01, f02, f10, f11, f12, f20, f21, f22
-            )
+            if link_frames_eye[k, 0]:  # R_p times the identity
+                g00, g01, g02, g10, g11, g12, g20, g21, g22 = p00, p01, p02, p10, p11, p12, p20, p21, p22
+            else:
+                g00, g01, g02, g10, g11, g12, g20, g21, g22 = mul33(
+                    p00, p01, p02, p10, p11, p12, p20, p21, p22, f00, f01, f02, f10, f11, f12, f20, f21, f22
+                )
             rho0 = p00 * sp0 + p01 * sp1 + p02 * sp2
             rho1 = p10 * sp0 + p11 * sp1 + p12 * sp2
             rho2 = p20 * sp0 + p21 * sp1 + p22 * sp2
@@ -219,10 +223,13 @@ def forward_kinematics(M, D, x, full=True):
         rho1 += g10 * d0 + g11 * d1 + g12 * d2
         rho2 += g20 * d0 + g21 * d1 + g22 * d2
         # R_k = (G Rj) Rcf^T
-        c00, c01, c02, c10, c11, c12, c20, c21, c22 = load33(link_Rcf, k)
-        k00, k01, k02, k10, k11, k12, k20, k21, k22 = mul33(
-            a00, a01, a02, a10, a11, a12, a20, a21, a22, c00, c10, c20, c01, c11, c21, c02, c12, c22
-        )
+        if link_frames_eye[k, 1]:
+            k00, k01, k02, k10, k11, k12, k20, k21, k22 = a00, a01, a02, a10, a11, a12, a20, a21, a22
+        else:
+            c00, c01, c02, c10, c11, c12, c20, c21, c22 = load33(link_Rcf, k)
+            k00, k01, k02, k10, k11, k12, k20, k21, k22 = mul33(
+                a00, a01, a02, a10, a11, a12, a20, a21, a22, c00, c10, c20, c01, c11, c21, c02, c12, c22
+            )
         R[k, 0, 0], R[k, 0, 1], R[k, 0, 2] = k00, k01, k02
         R[k, 1, 0], R[k, 1, 1], R[k, 1, 2] = k10, k11, k12
         R[k, 2, 0], R[k, 2, 1], R[k, 2, 2] = k20, k21, k22
