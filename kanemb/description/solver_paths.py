@@ -16,17 +16,18 @@ PATHS = {"dense": PATH_DENSE, "recursive": PATH_RECURSIVE}
 # Cost model of the right-hand side on each path [ns]: a non-negative least-squares fit (relative
 # residuals) to the minimum RHS times, each path forced, of revolute chains of 3-100 links, ball
 # chains of 3-50, rigid clusters of 1-8 canopies and the rigid 12-DoF chain, on a shared 2-core
-# machine (benchmarks/scaling.py, figures in benchmarks/README.md). dense = constant + per link +
-# per multiply-add of the factorisation (sum over speeds of depth (depth - 1) / 2, nu^3 / 6 on a
-# chain); recursive = constant + per link + per speed. Only which estimate is smaller matters: it
-# decides the path (it picked the faster one at every size measured but the revolute chain of 20,
-# where the two differ by 1 %).
-DENSE_CONST = 309.0
-DENSE_PER_LINK = 135.0
-DENSE_PER_FACTOR = 1.74
-RECURSIVE_CONST = 85.0
-RECURSIVE_PER_LINK = 176.0
-RECURSIVE_PER_SPEED = 78.0
+# machine (`python benchmarks/path_costs.py`, 2026-12-22). dense = constant + per link + per
+# multiply-add of the factorisation (sum over speeds of depth (depth - 1) / 2, nu^3 / 6 on a chain);
+# recursive = constant + per link + per speed. Only which estimate is smaller matters: it decides
+# the path, and it picked the faster one at every size of that fit. The trees of the fit are rigid
+# (their composite inertias take the 10-number form); a tree with apparent mass assembles in the
+# 6x6 form, a little slower per link on the dense path, so for it the dense estimate is low.
+DENSE_CONST = 269.7
+DENSE_PER_LINK = 197.0
+DENSE_PER_FACTOR = 1.96
+RECURSIVE_CONST = 274.0
+RECURSIVE_PER_LINK = 142.6
+RECURSIVE_PER_SPEED = 129.2
 
 
 def choose_path(setting: str, sup_ptr, link_nu, nu: int) -> int:
