@@ -83,6 +83,14 @@ def idot_w(r00, r01, r02, r10, r11, r12, r20, r21, r22, Idot, w0, w1, w2):
 
 
 @kernel
+def _any_locked(locked, ua, nj):
+    for a in range(nj):
+        if locked[ua + a]:
+            return True
+    return False
+
+
+@kernel
 def add_shifted(W, src, dst, l0, l1, l2):
     """W[dst] (6x6, row-major) += X^T W[src] X with X [v; w] = [v + w x l; w]
     (X^T [f; t] = [f; t + l x f]): in scalar locals, all loads before the stores. W[src] is not
@@ -361,259 +369,116 @@ def aba(
             c3 -= b3
             c4 -= b4
             c5 -= b5
-        # One unlocked speed (revolute, prismatic: the chains) written out whole in scalar locals, with
-        # the same operations in the same order as the general code below: the articulated inertia
-        # is read from W once, and U, D's factor, Y and z never go through memory.
-        if nj == 1 and not locked[ua]:
-            a00, a01, a02, a03, a04, a05 = W[o + 0], W[o + 1], W[o + 2], W[o + 3], W[o + 4], W[o + 5]
-            a10, a11, a12, a13, a14, a15 = W[o + 6], W[o + 7], W[o + 8], W[o + 9], W[o + 10], W[o + 11]
-            a20, a21, a22, a23, a24, a25 = W[o + 12], W[o + 13], W[o + 14], W[o + 15], W[o + 16], W[o + 17]
-            a30, a31, a32, a33, a34, a35 = W[o + 18], W[o + 19], W[o + 20], W[o + 21], W[o + 22], W[o + 23]
-            a40, a41, a42, a43, a44, a45 = W[o + 24], W[o + 25], W[o + 26], W[o + 27], W[o + 28], W[o + 29]
-            a50, a51, a52, a53, a54, a55 = W[o + 30], W[o + 31], W[o + 32], W[o + 33], W[o + 34], W[o + 35]
-            s0, s1, s2 = Vp[k, 0, ua], Vp[k, 1, ua], Vp[k, 2, ua]
-            s3, s4, s5 = Om[k, 0, ua], Om[k, 1, ua], Om[k, 2, ua]
-            u0 = (a00 * s0 + a01 * s1 + a02 * s2) + (a03 * s3 + a04 * s4 + a05 * s5)
-            u1 = (a10 * s0 + a11 * s1 + a12 * s2) + (a13 * s3 + a14 * s4 + a15 * s5)
-            u2 = (a20 * s0 + a21 * s1 + a22 * s2) + (a23 * s3 + a24 * s4 + a25 * s5)
-            u3 = (a30 * s0 + a31 * s1 + a32 * s2) + (a33 * s3 + a34 * s4 + a35 * s5)
-            u4 = (a40 * s0 + a41 * s1 + a42 * s2) + (a43 * s3 + a44 * s4 + a45 * s5)
-            u5 = (a50 * s0 + a51 * s1 + a52 * s2) + (a53 * s3 + a54 * s4 + a55 * s5)
-            U[ua, 0], U[ua, 1], U[ua, 2], U[ua, 3], U[ua, 4], U[ua, 5] = u0, u1, u2, u3, u4, u5
-            uu = Q[ua] - (
-                (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
-                + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
-            )
-            uj[ua] = uu
-            dd = (s0 * u0 + s1 * u1) + ((s2 * u2 + s3 * u3) + (s4 * u4 + s5 * u5))
-            Mdiag[ua, ua] = dd
-            if not dd > 0.0:
-                for c in range(udot.shape[0]):
-                    Mdiag[c, c] = 1.0
-                Mdiag[ua, ua] = 0.0
-                return False
-            laa = math.sqrt(dd)
-            Lf[ua, 0] = laa
-            if p < 0:
-                continue
-            y0 = u0 / laa
-            y1 = u1 / laa
-            y2 = u2 / laa
-            y3 = u3 / laa
-            y4 = u4 / laa
-            y5 = u5 / laa
-            z0 = uu / laa
-            udot[ua] = z0
-            p00 = a00 - y0 * y0
-            p01 = a01 - y0 * y1
-            p02 = a02 - y0 * y2
-            p03 = a03 - y0 * y3
-            p04 = a04 - y0 * y4
-            p05 = a05 - y0 * y5
-            p10 = a10 - y1 * y0
-            p11 = a11 - y1 * y1
-            p12 = a12 - y1 * y2
-            p13 = a13 - y1 * y3
-            p14 = a14 - y1 * y4
-            p15 = a15 - y1 * y5
-            p20 = a20 - y2 * y0
-            p21 = a21 - y2 * y1
-            p22 = a22 - y2 * y2
-            p23 = a23 - y2 * y3
-            p24 = a24 - y2 * y4
-            p25 = a25 - y2 * y5
-            p30 = a30 - y3 * y0
-            p31 = a31 - y3 * y1
-            p32 = a32 - y3 * y2
-            p33 = a33 - y3 * y3
-            p34 = a34 - y3 * y4
-            p35 = a35 - y3 * y5
-            p40 = a40 - y4 * y0
-            p41 = a41 - y4 * y1
-            p42 = a42 - y4 * y2
-            p43 = a43 - y4 * y3
-            p44 = a44 - y4 * y4
-            p45 = a45 - y4 * y5
-            p50 = a50 - y5 * y0
-            p51 = a51 - y5 * y1
-            p52 = a52 - y5 * y2
-            p53 = a53 - y5 * y3
-            p54 = a54 - y5 * y4
-            p55 = a55 - y5 * y5
-            q0 = ((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y0 * z0
-            q1 = ((p10 * c0 + p11 * c1 + p12 * c2) + (p13 * c3 + p14 * c4 + p15 * c5)) + y1 * z0
-            q2 = ((p20 * c0 + p21 * c1 + p22 * c2) + (p23 * c3 + p24 * c4 + p25 * c5)) + y2 * z0
-            q3 = ((p30 * c0 + p31 * c1 + p32 * c2) + (p33 * c3 + p34 * c4 + p35 * c5)) + y3 * z0
-            q4 = ((p40 * c0 + p41 * c1 + p42 * c2) + (p43 * c3 + p44 * c4 + p45 * c5)) + y4 * z0
-            q5 = ((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y5 * z0
-            po = _PER_LINK * p
-            f0 = W[o + 36] + q0
-            f1 = W[o + 37] + q1
-            f2 = W[o + 38] + q2
-            W[po + 36] += f0
-            W[po + 37] += f1
-            W[po + 38] += f2
-            W[po + 39] += (W[o + 39] + q3) + (l1 * f2 - l2 * f1)
-            W[po + 40] += (W[o + 40] + q4) + (l2 * f0 - l0 * f2)
-            W[po + 41] += (W[o + 41] + q5) + (l0 * f1 - l1 * f0)
-            add_shifted_values(
-                W,
-                po,
-                l0,
-                l1,
-                l2,
-                p00,
-                p01,
-                p02,
-                p03,
-                p04,
-                p05,
-                p10,
-                p11,
-                p12,
-                p13,
-                p14,
-                p15,
-                p20,
-                p21,
-                p22,
-                p23,
-                p24,
-                p25,
-                p30,
-                p31,
-                p32,
-                p33,
-                p34,
-                p35,
-                p40,
-                p41,
-                p42,
-                p43,
-                p44,
-                p45,
-                p50,
-                p51,
-                p52,
-                p53,
-                p54,
-                p55,
-            )
-            continue
-        # U = IA S, D = S^T U (lower triangle into Lf), u = Q - S^T pA; a locked column of S is zero
-        for a in range(nj):
-            col = ua + a
-            if locked[col]:
-                for i in range(6):
-                    U[col, i] = 0.0
-                uj[col] = 0.0
-                continue
-            s0, s1, s2 = Vp[k, 0, col], Vp[k, 1, col], Vp[k, 2, col]
-            s3, s4, s5 = Om[k, 0, col], Om[k, 1, col], Om[k, 2, col]
-            for i in range(6):
-                U[col, i] = (W[o + 6 * i] * s0 + W[o + 6 * i + 1] * s1 + W[o + 6 * i + 2] * s2) + (
-                    W[o + 6 * i + 3] * s3 + W[o + 6 * i + 4] * s4 + W[o + 6 * i + 5] * s5
-                )
-            uj[col] = Q[col] - (
-                (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
-                + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
-            )
-        for a in range(nj):
-            col = ua + a
-            for b in range(a + 1):
-                if locked[col] or locked[ua + b]:
-                    Lf[col, b] = 1.0 if a == b else 0.0
-                else:
-                    Lf[col, b] = (Vp[k, 0, col] * U[ua + b, 0] + Vp[k, 1, col] * U[ua + b, 1]) + (
-                        (Vp[k, 2, col] * U[ua + b, 2] + Om[k, 0, col] * U[ua + b, 3])
-                        + (Om[k, 1, col] * U[ua + b, 4] + Om[k, 2, col] * U[ua + b, 5])
-                    )
-            Mdiag[col, col] = Lf[col, a]
-        # Cholesky of D in place (nj <= 6)
-        for a in range(nj):
-            col = ua + a
-            s = Lf[col, a]
-            for b in range(a):
-                s -= Lf[col, b] * Lf[col, b]
-            if not s > 0.0:  # only this speed is marked: the others' diagonals are not all formed
-                for c in range(udot.shape[0]):
-                    Mdiag[c, c] = 1.0
-                Mdiag[col, col] = 0.0
-                return False
-            laa = math.sqrt(s)
-            Lf[col, a] = laa
-            for i in range(a + 1, nj):
-                t = Lf[ua + i, a]
-                for b in range(a):
-                    t -= Lf[ua + i, b] * Lf[col, b]
-                Lf[ua + i, a] = t / laa
-        if p < 0:
-            continue
-        # projected inertia P = IA - Y^T Y with Y = Lc^-1 U^T; projected bias pa = pA + P c + Y^T z,
-        # z = Lc^-1 u (kept in udot, which the forward pass overwrites)
-        for a in range(nj):
-            col = ua + a
-            laa = Lf[col, a]
-            for i in range(6):
-                t = U[col, i]
-                for b in range(a):
-                    t -= Lf[col, b] * W[ys + 6 * b + i]
-                W[ys + 6 * a + i] = t / laa
-            t = uj[col]
-            for b in range(a):
-                t -= Lf[col, b] * udot[ua + b]
-            udot[col] = t / laa
-        # Projection, projected bias and the parent's update. For one to three speeds (revolute,
-        # prismatic; universal; ball) written out in scalar locals, in the same order of operations
-        # as the loop below: the projected inertia then never goes through W (its 36 stores and two
-        # reloads were about a quarter of the recursion on a revolute chain).
-        if nj >= 1 and nj <= 3:
+        # Links of one to three unlocked speeds (revolute, prismatic; universal; ball) written out
+        # whole in scalar locals, with the same operations in the same order as the general code
+        # below (so the results are bit-identical to it): the articulated inertia is read from W
+        # once, and U, D's factor, Y, z and the projected inertia never go through memory.
+        if nj >= 1 and nj <= 3 and not _any_locked(locked, ua, nj):
             if nj == 1:
-                y00, y01, y02, y03, y04, y05 = (
-                    W[ys + 0],
-                    W[ys + 1],
-                    W[ys + 2],
-                    W[ys + 3],
-                    W[ys + 4],
-                    W[ys + 5],
+                a00, a01, a02, a03, a04, a05 = W[o + 0], W[o + 1], W[o + 2], W[o + 3], W[o + 4], W[o + 5]
+                a10, a11, a12, a13, a14, a15 = W[o + 6], W[o + 7], W[o + 8], W[o + 9], W[o + 10], W[o + 11]
+                a20, a21, a22, a23, a24, a25 = (
+                    W[o + 12],
+                    W[o + 13],
+                    W[o + 14],
+                    W[o + 15],
+                    W[o + 16],
+                    W[o + 17],
                 )
-                z0 = udot[ua]
-                p00 = W[o + 0] - y00 * y00
-                p01 = W[o + 1] - y00 * y01
-                p02 = W[o + 2] - y00 * y02
-                p03 = W[o + 3] - y00 * y03
-                p04 = W[o + 4] - y00 * y04
-                p05 = W[o + 5] - y00 * y05
-                p10 = W[o + 6] - y01 * y00
-                p11 = W[o + 7] - y01 * y01
-                p12 = W[o + 8] - y01 * y02
-                p13 = W[o + 9] - y01 * y03
-                p14 = W[o + 10] - y01 * y04
-                p15 = W[o + 11] - y01 * y05
-                p20 = W[o + 12] - y02 * y00
-                p21 = W[o + 13] - y02 * y01
-                p22 = W[o + 14] - y02 * y02
-                p23 = W[o + 15] - y02 * y03
-                p24 = W[o + 16] - y02 * y04
-                p25 = W[o + 17] - y02 * y05
-                p30 = W[o + 18] - y03 * y00
-                p31 = W[o + 19] - y03 * y01
-                p32 = W[o + 20] - y03 * y02
-                p33 = W[o + 21] - y03 * y03
-                p34 = W[o + 22] - y03 * y04
-                p35 = W[o + 23] - y03 * y05
-                p40 = W[o + 24] - y04 * y00
-                p41 = W[o + 25] - y04 * y01
-                p42 = W[o + 26] - y04 * y02
-                p43 = W[o + 27] - y04 * y03
-                p44 = W[o + 28] - y04 * y04
-                p45 = W[o + 29] - y04 * y05
-                p50 = W[o + 30] - y05 * y00
-                p51 = W[o + 31] - y05 * y01
-                p52 = W[o + 32] - y05 * y02
-                p53 = W[o + 33] - y05 * y03
-                p54 = W[o + 34] - y05 * y04
-                p55 = W[o + 35] - y05 * y05
+                a30, a31, a32, a33, a34, a35 = (
+                    W[o + 18],
+                    W[o + 19],
+                    W[o + 20],
+                    W[o + 21],
+                    W[o + 22],
+                    W[o + 23],
+                )
+                a40, a41, a42, a43, a44, a45 = (
+                    W[o + 24],
+                    W[o + 25],
+                    W[o + 26],
+                    W[o + 27],
+                    W[o + 28],
+                    W[o + 29],
+                )
+                a50, a51, a52, a53, a54, a55 = (
+                    W[o + 30],
+                    W[o + 31],
+                    W[o + 32],
+                    W[o + 33],
+                    W[o + 34],
+                    W[o + 35],
+                )
+                s00, s01, s02 = Vp[k, 0, ua], Vp[k, 1, ua], Vp[k, 2, ua]
+                s03, s04, s05 = Om[k, 0, ua], Om[k, 1, ua], Om[k, 2, ua]
+                u00 = (a00 * s00 + a01 * s01 + a02 * s02) + (a03 * s03 + a04 * s04 + a05 * s05)
+                u01 = (a10 * s00 + a11 * s01 + a12 * s02) + (a13 * s03 + a14 * s04 + a15 * s05)
+                u02 = (a20 * s00 + a21 * s01 + a22 * s02) + (a23 * s03 + a24 * s04 + a25 * s05)
+                u03 = (a30 * s00 + a31 * s01 + a32 * s02) + (a33 * s03 + a34 * s04 + a35 * s05)
+                u04 = (a40 * s00 + a41 * s01 + a42 * s02) + (a43 * s03 + a44 * s04 + a45 * s05)
+                u05 = (a50 * s00 + a51 * s01 + a52 * s02) + (a53 * s03 + a54 * s04 + a55 * s05)
+                U[ua, 0], U[ua, 1], U[ua, 2], U[ua, 3], U[ua, 4], U[ua, 5] = u00, u01, u02, u03, u04, u05
+                v0 = Q[ua] - (
+                    (s00 * W[o + 36] + s01 * W[o + 37] + s02 * W[o + 38])
+                    + (s03 * W[o + 39] + s04 * W[o + 40] + s05 * W[o + 41])
+                )
+                uj[ua] = v0
+                d00 = (s00 * u00 + s01 * u01) + ((s02 * u02 + s03 * u03) + (s04 * u04 + s05 * u05))
+                Mdiag[ua, ua] = d00
+                g = d00
+                if not g > 0.0:
+                    for c in range(udot.shape[0]):
+                        Mdiag[c, c] = 1.0
+                    Mdiag[ua, ua] = 0.0
+                    return False
+                e00 = math.sqrt(g)
+                Lf[ua, 0] = e00
+                if p < 0:
+                    continue
+                y00 = u00 / e00
+                y01 = u01 / e00
+                y02 = u02 / e00
+                y03 = u03 / e00
+                y04 = u04 / e00
+                y05 = u05 / e00
+                z0 = v0 / e00
+                udot[ua] = z0
+                p00 = a00 - y00 * y00
+                p01 = a01 - y00 * y01
+                p02 = a02 - y00 * y02
+                p03 = a03 - y00 * y03
+                p04 = a04 - y00 * y04
+                p05 = a05 - y00 * y05
+                p10 = a10 - y01 * y00
+                p11 = a11 - y01 * y01
+                p12 = a12 - y01 * y02
+                p13 = a13 - y01 * y03
+                p14 = a14 - y01 * y04
+                p15 = a15 - y01 * y05
+                p20 = a20 - y02 * y00
+                p21 = a21 - y02 * y01
+                p22 = a22 - y02 * y02
+                p23 = a23 - y02 * y03
+                p24 = a24 - y02 * y04
+                p25 = a25 - y02 * y05
+                p30 = a30 - y03 * y00
+                p31 = a31 - y03 * y01
+                p32 = a32 - y03 * y02
+                p33 = a33 - y03 * y03
+                p34 = a34 - y03 * y04
+                p35 = a35 - y03 * y05
+                p40 = a40 - y04 * y00
+                p41 = a41 - y04 * y01
+                p42 = a42 - y04 * y02
+                p43 = a43 - y04 * y03
+                p44 = a44 - y04 * y04
+                p45 = a45 - y04 * y05
+                p50 = a50 - y05 * y00
+                p51 = a51 - y05 * y01
+                p52 = a52 - y05 * y02
+                p53 = a53 - y05 * y03
+                p54 = a54 - y05 * y04
+                p55 = a55 - y05 * y05
                 q0 = ((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y00 * z0
                 q1 = ((p10 * c0 + p11 * c1 + p12 * c2) + (p13 * c3 + p14 * c4 + p15 * c5)) + y01 * z0
                 q2 = ((p20 * c0 + p21 * c1 + p22 * c2) + (p23 * c3 + p24 * c4 + p25 * c5)) + y02 * z0
@@ -621,59 +486,152 @@ def aba(
                 q4 = ((p40 * c0 + p41 * c1 + p42 * c2) + (p43 * c3 + p44 * c4 + p45 * c5)) + y04 * z0
                 q5 = ((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y05 * z0
             elif nj == 2:
-                y00, y01, y02, y03, y04, y05 = (
-                    W[ys + 0],
-                    W[ys + 1],
-                    W[ys + 2],
-                    W[ys + 3],
-                    W[ys + 4],
-                    W[ys + 5],
+                a00, a01, a02, a03, a04, a05 = W[o + 0], W[o + 1], W[o + 2], W[o + 3], W[o + 4], W[o + 5]
+                a10, a11, a12, a13, a14, a15 = W[o + 6], W[o + 7], W[o + 8], W[o + 9], W[o + 10], W[o + 11]
+                a20, a21, a22, a23, a24, a25 = (
+                    W[o + 12],
+                    W[o + 13],
+                    W[o + 14],
+                    W[o + 15],
+                    W[o + 16],
+                    W[o + 17],
                 )
-                y10, y11, y12, y13, y14, y15 = (
-                    W[ys + 6],
-                    W[ys + 7],
-                    W[ys + 8],
-                    W[ys + 9],
-                    W[ys + 10],
-                    W[ys + 11],
+                a30, a31, a32, a33, a34, a35 = (
+                    W[o + 18],
+                    W[o + 19],
+                    W[o + 20],
+                    W[o + 21],
+                    W[o + 22],
+                    W[o + 23],
                 )
-                z0, z1 = udot[ua], udot[ua + 1]
-                p00 = (W[o + 0] - y00 * y00) - y10 * y10
-                p01 = (W[o + 1] - y00 * y01) - y10 * y11
-                p02 = (W[o + 2] - y00 * y02) - y10 * y12
-                p03 = (W[o + 3] - y00 * y03) - y10 * y13
-                p04 = (W[o + 4] - y00 * y04) - y10 * y14
-                p05 = (W[o + 5] - y00 * y05) - y10 * y15
-                p10 = (W[o + 6] - y01 * y00) - y11 * y10
-                p11 = (W[o + 7] - y01 * y01) - y11 * y11
-                p12 = (W[o + 8] - y01 * y02) - y11 * y12
-                p13 = (W[o + 9] - y01 * y03) - y11 * y13
-                p14 = (W[o + 10] - y01 * y04) - y11 * y14
-                p15 = (W[o + 11] - y01 * y05) - y11 * y15
-                p20 = (W[o + 12] - y02 * y00) - y12 * y10
-                p21 = (W[o + 13] - y02 * y01) - y12 * y11
-                p22 = (W[o + 14] - y02 * y02) - y12 * y12
-                p23 = (W[o + 15] - y02 * y03) - y12 * y13
-                p24 = (W[o + 16] - y02 * y04) - y12 * y14
-                p25 = (W[o + 17] - y02 * y05) - y12 * y15
-                p30 = (W[o + 18] - y03 * y00) - y13 * y10
-                p31 = (W[o + 19] - y03 * y01) - y13 * y11
-                p32 = (W[o + 20] - y03 * y02) - y13 * y12
-                p33 = (W[o + 21] - y03 * y03) - y13 * y13
-                p34 = (W[o + 22] - y03 * y04) - y13 * y14
-                p35 = (W[o + 23] - y03 * y05) - y13 * y15
-                p40 = (W[o + 24] - y04 * y00) - y14 * y10
-                p41 = (W[o + 25] - y04 * y01) - y14 * y11
-                p42 = (W[o + 26] - y04 * y02) - y14 * y12
-                p43 = (W[o + 27] - y04 * y03) - y14 * y13
-                p44 = (W[o + 28] - y04 * y04) - y14 * y14
-                p45 = (W[o + 29] - y04 * y05) - y14 * y15
-                p50 = (W[o + 30] - y05 * y00) - y15 * y10
-                p51 = (W[o + 31] - y05 * y01) - y15 * y11
-                p52 = (W[o + 32] - y05 * y02) - y15 * y12
-                p53 = (W[o + 33] - y05 * y03) - y15 * y13
-                p54 = (W[o + 34] - y05 * y04) - y15 * y14
-                p55 = (W[o + 35] - y05 * y05) - y15 * y15
+                a40, a41, a42, a43, a44, a45 = (
+                    W[o + 24],
+                    W[o + 25],
+                    W[o + 26],
+                    W[o + 27],
+                    W[o + 28],
+                    W[o + 29],
+                )
+                a50, a51, a52, a53, a54, a55 = (
+                    W[o + 30],
+                    W[o + 31],
+                    W[o + 32],
+                    W[o + 33],
+                    W[o + 34],
+                    W[o + 35],
+                )
+                s00, s01, s02 = Vp[k, 0, ua], Vp[k, 1, ua], Vp[k, 2, ua]
+                s03, s04, s05 = Om[k, 0, ua], Om[k, 1, ua], Om[k, 2, ua]
+                u00 = (a00 * s00 + a01 * s01 + a02 * s02) + (a03 * s03 + a04 * s04 + a05 * s05)
+                u01 = (a10 * s00 + a11 * s01 + a12 * s02) + (a13 * s03 + a14 * s04 + a15 * s05)
+                u02 = (a20 * s00 + a21 * s01 + a22 * s02) + (a23 * s03 + a24 * s04 + a25 * s05)
+                u03 = (a30 * s00 + a31 * s01 + a32 * s02) + (a33 * s03 + a34 * s04 + a35 * s05)
+                u04 = (a40 * s00 + a41 * s01 + a42 * s02) + (a43 * s03 + a44 * s04 + a45 * s05)
+                u05 = (a50 * s00 + a51 * s01 + a52 * s02) + (a53 * s03 + a54 * s04 + a55 * s05)
+                U[ua, 0], U[ua, 1], U[ua, 2], U[ua, 3], U[ua, 4], U[ua, 5] = u00, u01, u02, u03, u04, u05
+                v0 = Q[ua] - (
+                    (s00 * W[o + 36] + s01 * W[o + 37] + s02 * W[o + 38])
+                    + (s03 * W[o + 39] + s04 * W[o + 40] + s05 * W[o + 41])
+                )
+                uj[ua] = v0
+                s10, s11, s12 = Vp[k, 0, ua + 1], Vp[k, 1, ua + 1], Vp[k, 2, ua + 1]
+                s13, s14, s15 = Om[k, 0, ua + 1], Om[k, 1, ua + 1], Om[k, 2, ua + 1]
+                u10 = (a00 * s10 + a01 * s11 + a02 * s12) + (a03 * s13 + a04 * s14 + a05 * s15)
+                u11 = (a10 * s10 + a11 * s11 + a12 * s12) + (a13 * s13 + a14 * s14 + a15 * s15)
+                u12 = (a20 * s10 + a21 * s11 + a22 * s12) + (a23 * s13 + a24 * s14 + a25 * s15)
+                u13 = (a30 * s10 + a31 * s11 + a32 * s12) + (a33 * s13 + a34 * s14 + a35 * s15)
+                u14 = (a40 * s10 + a41 * s11 + a42 * s12) + (a43 * s13 + a44 * s14 + a45 * s15)
+                u15 = (a50 * s10 + a51 * s11 + a52 * s12) + (a53 * s13 + a54 * s14 + a55 * s15)
+                U[ua + 1, 0], U[ua + 1, 1], U[ua + 1, 2], U[ua + 1, 3], U[ua + 1, 4], U[ua + 1, 5] = (
+                    u10,
+                    u11,
+                    u12,
+                    u13,
+                    u14,
+                    u15,
+                )
+                v1 = Q[ua + 1] - (
+                    (s10 * W[o + 36] + s11 * W[o + 37] + s12 * W[o + 38])
+                    + (s13 * W[o + 39] + s14 * W[o + 40] + s15 * W[o + 41])
+                )
+                uj[ua + 1] = v1
+                d00 = (s00 * u00 + s01 * u01) + ((s02 * u02 + s03 * u03) + (s04 * u04 + s05 * u05))
+                Mdiag[ua, ua] = d00
+                d10 = (s10 * u00 + s11 * u01) + ((s12 * u02 + s13 * u03) + (s14 * u04 + s15 * u05))
+                d11 = (s10 * u10 + s11 * u11) + ((s12 * u12 + s13 * u13) + (s14 * u14 + s15 * u15))
+                Mdiag[ua + 1, ua + 1] = d11
+                g = d00
+                if not g > 0.0:
+                    for c in range(udot.shape[0]):
+                        Mdiag[c, c] = 1.0
+                    Mdiag[ua, ua] = 0.0
+                    return False
+                e00 = math.sqrt(g)
+                e10 = (d10) / e00
+                g = (d11) - e10 * e10
+                if not g > 0.0:
+                    for c in range(udot.shape[0]):
+                        Mdiag[c, c] = 1.0
+                    Mdiag[ua + 1, ua + 1] = 0.0
+                    return False
+                e11 = math.sqrt(g)
+                Lf[ua, 0] = e00
+                Lf[ua + 1, 0] = e10
+                Lf[ua + 1, 1] = e11
+                if p < 0:
+                    continue
+                y00 = u00 / e00
+                y01 = u01 / e00
+                y02 = u02 / e00
+                y03 = u03 / e00
+                y04 = u04 / e00
+                y05 = u05 / e00
+                z0 = v0 / e00
+                udot[ua] = z0
+                y10 = ((u10) - e10 * y00) / e11
+                y11 = ((u11) - e10 * y01) / e11
+                y12 = ((u12) - e10 * y02) / e11
+                y13 = ((u13) - e10 * y03) / e11
+                y14 = ((u14) - e10 * y04) / e11
+                y15 = ((u15) - e10 * y05) / e11
+                z1 = ((v1) - e10 * z0) / e11
+                udot[ua + 1] = z1
+                p00 = (a00 - y00 * y00) - y10 * y10
+                p01 = (a01 - y00 * y01) - y10 * y11
+                p02 = (a02 - y00 * y02) - y10 * y12
+                p03 = (a03 - y00 * y03) - y10 * y13
+                p04 = (a04 - y00 * y04) - y10 * y14
+                p05 = (a05 - y00 * y05) - y10 * y15
+                p10 = (a10 - y01 * y00) - y11 * y10
+                p11 = (a11 - y01 * y01) - y11 * y11
+                p12 = (a12 - y01 * y02) - y11 * y12
+                p13 = (a13 - y01 * y03) - y11 * y13
+                p14 = (a14 - y01 * y04) - y11 * y14
+                p15 = (a15 - y01 * y05) - y11 * y15
+                p20 = (a20 - y02 * y00) - y12 * y10
+                p21 = (a21 - y02 * y01) - y12 * y11
+                p22 = (a22 - y02 * y02) - y12 * y12
+                p23 = (a23 - y02 * y03) - y12 * y13
+                p24 = (a24 - y02 * y04) - y12 * y14
+                p25 = (a25 - y02 * y05) - y12 * y15
+                p30 = (a30 - y03 * y00) - y13 * y10
+                p31 = (a31 - y03 * y01) - y13 * y11
+                p32 = (a32 - y03 * y02) - y13 * y12
+                p33 = (a33 - y03 * y03) - y13 * y13
+                p34 = (a34 - y03 * y04) - y13 * y14
+                p35 = (a35 - y03 * y05) - y13 * y15
+                p40 = (a40 - y04 * y00) - y14 * y10
+                p41 = (a41 - y04 * y01) - y14 * y11
+                p42 = (a42 - y04 * y02) - y14 * y12
+                p43 = (a43 - y04 * y03) - y14 * y13
+                p44 = (a44 - y04 * y04) - y14 * y14
+                p45 = (a45 - y04 * y05) - y14 * y15
+                p50 = (a50 - y05 * y00) - y15 * y10
+                p51 = (a51 - y05 * y01) - y15 * y11
+                p52 = (a52 - y05 * y02) - y15 * y12
+                p53 = (a53 - y05 * y03) - y15 * y13
+                p54 = (a54 - y05 * y04) - y15 * y14
+                p55 = (a55 - y05 * y05) - y15 * y15
                 q0 = (
                     ((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y00 * z0
                 ) + y10 * z1
@@ -693,67 +651,197 @@ def aba(
                     ((p50 * c0 + p51 * c1 + p52 * c2) + (p53 * c3 + p54 * c4 + p55 * c5)) + y05 * z0
                 ) + y15 * z1
             else:
-                y00, y01, y02, y03, y04, y05 = (
-                    W[ys + 0],
-                    W[ys + 1],
-                    W[ys + 2],
-                    W[ys + 3],
-                    W[ys + 4],
-                    W[ys + 5],
+                a00, a01, a02, a03, a04, a05 = W[o + 0], W[o + 1], W[o + 2], W[o + 3], W[o + 4], W[o + 5]
+                a10, a11, a12, a13, a14, a15 = W[o + 6], W[o + 7], W[o + 8], W[o + 9], W[o + 10], W[o + 11]
+                a20, a21, a22, a23, a24, a25 = (
+                    W[o + 12],
+                    W[o + 13],
+                    W[o + 14],
+                    W[o + 15],
+                    W[o + 16],
+                    W[o + 17],
                 )
-                y10, y11, y12, y13, y14, y15 = (
-                    W[ys + 6],
-                    W[ys + 7],
-                    W[ys + 8],
-                    W[ys + 9],
-                    W[ys + 10],
-                    W[ys + 11],
+                a30, a31, a32, a33, a34, a35 = (
+                    W[o + 18],
+                    W[o + 19],
+                    W[o + 20],
+                    W[o + 21],
+                    W[o + 22],
+                    W[o + 23],
                 )
-                y20, y21, y22, y23, y24, y25 = (
-                    W[ys + 12],
-                    W[ys + 13],
-                    W[ys + 14],
-                    W[ys + 15],
-                    W[ys + 16],
-                    W[ys + 17],
+                a40, a41, a42, a43, a44, a45 = (
+                    W[o + 24],
+                    W[o + 25],
+                    W[o + 26],
+                    W[o + 27],
+                    W[o + 28],
+                    W[o + 29],
                 )
-                z0, z1, z2 = udot[ua], udot[ua + 1], udot[ua + 2]
-                p00 = ((W[o + 0] - y00 * y00) - y10 * y10) - y20 * y20
-                p01 = ((W[o + 1] - y00 * y01) - y10 * y11) - y20 * y21
-                p02 = ((W[o + 2] - y00 * y02) - y10 * y12) - y20 * y22
-                p03 = ((W[o + 3] - y00 * y03) - y10 * y13) - y20 * y23
-                p04 = ((W[o + 4] - y00 * y04) - y10 * y14) - y20 * y24
-                p05 = ((W[o + 5] - y00 * y05) - y10 * y15) - y20 * y25
-                p10 = ((W[o + 6] - y01 * y00) - y11 * y10) - y21 * y20
-                p11 = ((W[o + 7] - y01 * y01) - y11 * y11) - y21 * y21
-                p12 = ((W[o + 8] - y01 * y02) - y11 * y12) - y21 * y22
-                p13 = ((W[o + 9] - y01 * y03) - y11 * y13) - y21 * y23
-                p14 = ((W[o + 10] - y01 * y04) - y11 * y14) - y21 * y24
-                p15 = ((W[o + 11] - y01 * y05) - y11 * y15) - y21 * y25
-                p20 = ((W[o + 12] - y02 * y00) - y12 * y10) - y22 * y20
-                p21 = ((W[o + 13] - y02 * y01) - y12 * y11) - y22 * y21
-                p22 = ((W[o + 14] - y02 * y02) - y12 * y12) - y22 * y22
-                p23 = ((W[o + 15] - y02 * y03) - y12 * y13) - y22 * y23
-                p24 = ((W[o + 16] - y02 * y04) - y12 * y14) - y22 * y24
-                p25 = ((W[o + 17] - y02 * y05) - y12 * y15) - y22 * y25
-                p30 = ((W[o + 18] - y03 * y00) - y13 * y10) - y23 * y20
-                p31 = ((W[o + 19] - y03 * y01) - y13 * y11) - y23 * y21
-                p32 = ((W[o + 20] - y03 * y02) - y13 * y12) - y23 * y22
-                p33 = ((W[o + 21] - y03 * y03) - y13 * y13) - y23 * y23
-                p34 = ((W[o + 22] - y03 * y04) - y13 * y14) - y23 * y24
-                p35 = ((W[o + 23] - y03 * y05) - y13 * y15) - y23 * y25
-                p40 = ((W[o + 24] - y04 * y00) - y14 * y10) - y24 * y20
-                p41 = ((W[o + 25] - y04 * y01) - y14 * y11) - y24 * y21
-                p42 = ((W[o + 26] - y04 * y02) - y14 * y12) - y24 * y22
-                p43 = ((W[o + 27] - y04 * y03) - y14 * y13) - y24 * y23
-                p44 = ((W[o + 28] - y04 * y04) - y14 * y14) - y24 * y24
-                p45 = ((W[o + 29] - y04 * y05) - y14 * y15) - y24 * y25
-                p50 = ((W[o + 30] - y05 * y00) - y15 * y10) - y25 * y20
-                p51 = ((W[o + 31] - y05 * y01) - y15 * y11) - y25 * y21
-                p52 = ((W[o + 32] - y05 * y02) - y15 * y12) - y25 * y22
-                p53 = ((W[o + 33] - y05 * y03) - y15 * y13) - y25 * y23
-                p54 = ((W[o + 34] - y05 * y04) - y15 * y14) - y25 * y24
-                p55 = ((W[o + 35] - y05 * y05) - y15 * y15) - y25 * y25
+                a50, a51, a52, a53, a54, a55 = (
+                    W[o + 30],
+                    W[o + 31],
+                    W[o + 32],
+                    W[o + 33],
+                    W[o + 34],
+                    W[o + 35],
+                )
+                s00, s01, s02 = Vp[k, 0, ua], Vp[k, 1, ua], Vp[k, 2, ua]
+                s03, s04, s05 = Om[k, 0, ua], Om[k, 1, ua], Om[k, 2, ua]
+                u00 = (a00 * s00 + a01 * s01 + a02 * s02) + (a03 * s03 + a04 * s04 + a05 * s05)
+                u01 = (a10 * s00 + a11 * s01 + a12 * s02) + (a13 * s03 + a14 * s04 + a15 * s05)
+                u02 = (a20 * s00 + a21 * s01 + a22 * s02) + (a23 * s03 + a24 * s04 + a25 * s05)
+                u03 = (a30 * s00 + a31 * s01 + a32 * s02) + (a33 * s03 + a34 * s04 + a35 * s05)
+                u04 = (a40 * s00 + a41 * s01 + a42 * s02) + (a43 * s03 + a44 * s04 + a45 * s05)
+                u05 = (a50 * s00 + a51 * s01 + a52 * s02) + (a53 * s03 + a54 * s04 + a55 * s05)
+                U[ua, 0], U[ua, 1], U[ua, 2], U[ua, 3], U[ua, 4], U[ua, 5] = u00, u01, u02, u03, u04, u05
+                v0 = Q[ua] - (
+                    (s00 * W[o + 36] + s01 * W[o + 37] + s02 * W[o + 38])
+                    + (s03 * W[o + 39] + s04 * W[o + 40] + s05 * W[o + 41])
+                )
+                uj[ua] = v0
+                s10, s11, s12 = Vp[k, 0, ua + 1], Vp[k, 1, ua + 1], Vp[k, 2, ua + 1]
+                s13, s14, s15 = Om[k, 0, ua + 1], Om[k, 1, ua + 1], Om[k, 2, ua + 1]
+                u10 = (a00 * s10 + a01 * s11 + a02 * s12) + (a03 * s13 + a04 * s14 + a05 * s15)
+                u11 = (a10 * s10 + a11 * s11 + a12 * s12) + (a13 * s13 + a14 * s14 + a15 * s15)
+                u12 = (a20 * s10 + a21 * s11 + a22 * s12) + (a23 * s13 + a24 * s14 + a25 * s15)
+                u13 = (a30 * s10 + a31 * s11 + a32 * s12) + (a33 * s13 + a34 * s14 + a35 * s15)
+                u14 = (a40 * s10 + a41 * s11 + a42 * s12) + (a43 * s13 + a44 * s14 + a45 * s15)
+                u15 = (a50 * s10 + a51 * s11 + a52 * s12) + (a53 * s13 + a54 * s14 + a55 * s15)
+                U[ua + 1, 0], U[ua + 1, 1], U[ua + 1, 2], U[ua + 1, 3], U[ua + 1, 4], U[ua + 1, 5] = (
+                    u10,
+                    u11,
+                    u12,
+                    u13,
+                    u14,
+                    u15,
+                )
+                v1 = Q[ua + 1] - (
+                    (s10 * W[o + 36] + s11 * W[o + 37] + s12 * W[o + 38])
+                    + (s13 * W[o + 39] + s14 * W[o + 40] + s15 * W[o + 41])
+                )
+                uj[ua + 1] = v1
+                s20, s21, s22 = Vp[k, 0, ua + 2], Vp[k, 1, ua + 2], Vp[k, 2, ua + 2]
+                s23, s24, s25 = Om[k, 0, ua + 2], Om[k, 1, ua + 2], Om[k, 2, ua + 2]
+                u20 = (a00 * s20 + a01 * s21 + a02 * s22) + (a03 * s23 + a04 * s24 + a05 * s25)
+                u21 = (a10 * s20 + a11 * s21 + a12 * s22) + (a13 * s23 + a14 * s24 + a15 * s25)
+                u22 = (a20 * s20 + a21 * s21 + a22 * s22) + (a23 * s23 + a24 * s24 + a25 * s25)
+                u23 = (a30 * s20 + a31 * s21 + a32 * s22) + (a33 * s23 + a34 * s24 + a35 * s25)
+                u24 = (a40 * s20 + a41 * s21 + a42 * s22) + (a43 * s23 + a44 * s24 + a45 * s25)
+                u25 = (a50 * s20 + a51 * s21 + a52 * s22) + (a53 * s23 + a54 * s24 + a55 * s25)
+                U[ua + 2, 0], U[ua + 2, 1], U[ua + 2, 2], U[ua + 2, 3], U[ua + 2, 4], U[ua + 2, 5] = (
+                    u20,
+                    u21,
+                    u22,
+                    u23,
+                    u24,
+                    u25,
+                )
+                v2 = Q[ua + 2] - (
+                    (s20 * W[o + 36] + s21 * W[o + 37] + s22 * W[o + 38])
+                    + (s23 * W[o + 39] + s24 * W[o + 40] + s25 * W[o + 41])
+                )
+                uj[ua + 2] = v2
+                d00 = (s00 * u00 + s01 * u01) + ((s02 * u02 + s03 * u03) + (s04 * u04 + s05 * u05))
+                Mdiag[ua, ua] = d00
+                d10 = (s10 * u00 + s11 * u01) + ((s12 * u02 + s13 * u03) + (s14 * u04 + s15 * u05))
+                d11 = (s10 * u10 + s11 * u11) + ((s12 * u12 + s13 * u13) + (s14 * u14 + s15 * u15))
+                Mdiag[ua + 1, ua + 1] = d11
+                d20 = (s20 * u00 + s21 * u01) + ((s22 * u02 + s23 * u03) + (s24 * u04 + s25 * u05))
+                d21 = (s20 * u10 + s21 * u11) + ((s22 * u12 + s23 * u13) + (s24 * u14 + s25 * u15))
+                d22 = (s20 * u20 + s21 * u21) + ((s22 * u22 + s23 * u23) + (s24 * u24 + s25 * u25))
+                Mdiag[ua + 2, ua + 2] = d22
+                g = d00
+                if not g > 0.0:
+                    for c in range(udot.shape[0]):
+                        Mdiag[c, c] = 1.0
+                    Mdiag[ua, ua] = 0.0
+                    return False
+                e00 = math.sqrt(g)
+                e10 = (d10) / e00
+                e20 = (d20) / e00
+                g = (d11) - e10 * e10
+                if not g > 0.0:
+                    for c in range(udot.shape[0]):
+                        Mdiag[c, c] = 1.0
+                    Mdiag[ua + 1, ua + 1] = 0.0
+                    return False
+                e11 = math.sqrt(g)
+                e21 = ((d21) - e20 * e10) / e11
+                g = ((d22) - e20 * e20) - e21 * e21
+                if not g > 0.0:
+                    for c in range(udot.shape[0]):
+                        Mdiag[c, c] = 1.0
+                    Mdiag[ua + 2, ua + 2] = 0.0
+                    return False
+                e22 = math.sqrt(g)
+                Lf[ua, 0] = e00
+                Lf[ua + 1, 0] = e10
+                Lf[ua + 1, 1] = e11
+                Lf[ua + 2, 0] = e20
+                Lf[ua + 2, 1] = e21
+                Lf[ua + 2, 2] = e22
+                if p < 0:
+                    continue
+                y00 = u00 / e00
+                y01 = u01 / e00
+                y02 = u02 / e00
+                y03 = u03 / e00
+                y04 = u04 / e00
+                y05 = u05 / e00
+                z0 = v0 / e00
+                udot[ua] = z0
+                y10 = ((u10) - e10 * y00) / e11
+                y11 = ((u11) - e10 * y01) / e11
+                y12 = ((u12) - e10 * y02) / e11
+                y13 = ((u13) - e10 * y03) / e11
+                y14 = ((u14) - e10 * y04) / e11
+                y15 = ((u15) - e10 * y05) / e11
+                z1 = ((v1) - e10 * z0) / e11
+                udot[ua + 1] = z1
+                y20 = (((u20) - e20 * y00) - e21 * y10) / e22
+                y21 = (((u21) - e20 * y01) - e21 * y11) / e22
+                y22 = (((u22) - e20 * y02) - e21 * y12) / e22
+                y23 = (((u23) - e20 * y03) - e21 * y13) / e22
+                y24 = (((u24) - e20 * y04) - e21 * y14) / e22
+                y25 = (((u25) - e20 * y05) - e21 * y15) / e22
+                z2 = (((v2) - e20 * z0) - e21 * z1) / e22
+                udot[ua + 2] = z2
+                p00 = ((a00 - y00 * y00) - y10 * y10) - y20 * y20
+                p01 = ((a01 - y00 * y01) - y10 * y11) - y20 * y21
+                p02 = ((a02 - y00 * y02) - y10 * y12) - y20 * y22
+                p03 = ((a03 - y00 * y03) - y10 * y13) - y20 * y23
+                p04 = ((a04 - y00 * y04) - y10 * y14) - y20 * y24
+                p05 = ((a05 - y00 * y05) - y10 * y15) - y20 * y25
+                p10 = ((a10 - y01 * y00) - y11 * y10) - y21 * y20
+                p11 = ((a11 - y01 * y01) - y11 * y11) - y21 * y21
+                p12 = ((a12 - y01 * y02) - y11 * y12) - y21 * y22
+                p13 = ((a13 - y01 * y03) - y11 * y13) - y21 * y23
+                p14 = ((a14 - y01 * y04) - y11 * y14) - y21 * y24
+                p15 = ((a15 - y01 * y05) - y11 * y15) - y21 * y25
+                p20 = ((a20 - y02 * y00) - y12 * y10) - y22 * y20
+                p21 = ((a21 - y02 * y01) - y12 * y11) - y22 * y21
+                p22 = ((a22 - y02 * y02) - y12 * y12) - y22 * y22
+                p23 = ((a23 - y02 * y03) - y12 * y13) - y22 * y23
+                p24 = ((a24 - y02 * y04) - y12 * y14) - y22 * y24
+                p25 = ((a25 - y02 * y05) - y12 * y15) - y22 * y25
+                p30 = ((a30 - y03 * y00) - y13 * y10) - y23 * y20
+                p31 = ((a31 - y03 * y01) - y13 * y11) - y23 * y21
+                p32 = ((a32 - y03 * y02) - y13 * y12) - y23 * y22
+                p33 = ((a33 - y03 * y03) - y13 * y13) - y23 * y23
+                p34 = ((a34 - y03 * y04) - y13 * y14) - y23 * y24
+                p35 = ((a35 - y03 * y05) - y13 * y15) - y23 * y25
+                p40 = ((a40 - y04 * y00) - y14 * y10) - y24 * y20
+                p41 = ((a41 - y04 * y01) - y14 * y11) - y24 * y21
+                p42 = ((a42 - y04 * y02) - y14 * y12) - y24 * y22
+                p43 = ((a43 - y04 * y03) - y14 * y13) - y24 * y23
+                p44 = ((a44 - y04 * y04) - y14 * y14) - y24 * y24
+                p45 = ((a45 - y04 * y05) - y14 * y15) - y24 * y25
+                p50 = ((a50 - y05 * y00) - y15 * y10) - y25 * y20
+                p51 = ((a51 - y05 * y01) - y15 * y11) - y25 * y21
+                p52 = ((a52 - y05 * y02) - y15 * y12) - y25 * y22
+                p53 = ((a53 - y05 * y03) - y15 * y13) - y25 * y23
+                p54 = ((a54 - y05 * y04) - y15 * y14) - y25 * y24
+                p55 = ((a55 - y05 * y05) - y15 * y15) - y25 * y25
                 q0 = (
                     (((p00 * c0 + p01 * c1 + p02 * c2) + (p03 * c3 + p04 * c4 + p05 * c5)) + y00 * z0)
                     + y10 * z1
@@ -832,7 +920,71 @@ def aba(
                 p55,
             )
             continue
-        # any other number of speeds: the projected inertia in W's scratch
+
+        # U = IA S, D = S^T U (lower triangle into Lf), u = Q - S^T pA; a locked column of S is zero
+        for a in range(nj):
+            col = ua + a
+            if locked[col]:
+                for i in range(6):
+                    U[col, i] = 0.0
+                uj[col] = 0.0
+                continue
+            s0, s1, s2 = Vp[k, 0, col], Vp[k, 1, col], Vp[k, 2, col]
+            s3, s4, s5 = Om[k, 0, col], Om[k, 1, col], Om[k, 2, col]
+            for i in range(6):
+                U[col, i] = (W[o + 6 * i] * s0 + W[o + 6 * i + 1] * s1 + W[o + 6 * i + 2] * s2) + (
+                    W[o + 6 * i + 3] * s3 + W[o + 6 * i + 4] * s4 + W[o + 6 * i + 5] * s5
+                )
+            uj[col] = Q[col] - (
+                (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
+                + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
+            )
+        for a in range(nj):
+            col = ua + a
+            for b in range(a + 1):
+                if locked[col] or locked[ua + b]:
+                    Lf[col, b] = 1.0 if a == b else 0.0
+                else:
+                    Lf[col, b] = (Vp[k, 0, col] * U[ua + b, 0] + Vp[k, 1, col] * U[ua + b, 1]) + (
+                        (Vp[k, 2, col] * U[ua + b, 2] + Om[k, 0, col] * U[ua + b, 3])
+                        + (Om[k, 1, col] * U[ua + b, 4] + Om[k, 2, col] * U[ua + b, 5])
+                    )
+            Mdiag[col, col] = Lf[col, a]
+        # Cholesky of D in place (nj <= 6)
+        for a in range(nj):
+            col = ua + a
+            s = Lf[col, a]
+            for b in range(a):
+                s -= Lf[col, b] * Lf[col, b]
+            if not s > 0.0:  # only this speed is marked: the others' diagonals are not all formed
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[col, col] = 0.0
+                return False
+            laa = math.sqrt(s)
+            Lf[col, a] = laa
+            for i in range(a + 1, nj):
+                t = Lf[ua + i, a]
+                for b in range(a):
+                    t -= Lf[ua + i, b] * Lf[col, b]
+                Lf[ua + i, a] = t / laa
+        if p < 0:
+            continue
+        # projected inertia P = IA - Y^T Y with Y = Lc^-1 U^T; projected bias pa = pA + P c + Y^T z,
+        # z = Lc^-1 u (kept in udot, which the forward pass overwrites)
+        for a in range(nj):
+            col = ua + a
+            laa = Lf[col, a]
+            for i in range(6):
+                t = U[col, i]
+                for b in range(a):
+                    t -= Lf[col, b] * W[ys + 6 * b + i]
+                W[ys + 6 * a + i] = t / laa
+            t = uj[col]
+            for b in range(a):
+                t -= Lf[col, b] * udot[ua + b]
+            udot[col] = t / laa
+        # the free root's six speeds, other counts and locked speeds: the projected inertia in W's scratch
         for i in range(6):
             for j in range(6):
                 t = W[o + 6 * i + j]
