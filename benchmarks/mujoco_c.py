@@ -58,16 +58,30 @@ def _harness(mujoco) -> str:
     return exe
 
 
-def c_loop(mujoco, xml: str, n_forward=2000, n_steps=2000, reps=20) -> dict:
-    """Time mj_forward / mj_step of the MJCF text xml in the C harness (best per call, us)."""
+def c_loop(mujoco, xml: str, n_forward=2000, n_steps=2000, reps=20, processes=1) -> dict:
+    """Time mj_forward / mj_step of the MJCF text xml in the C harness (best per call, us), best over
+    `processes` fresh processes: the same loop's figure varies by process (1.26 to 2.2 us for the
+    rigid 12-DoF mj_forward in runs of one day), so MuJoCo gets its best process, as it would
+    with a lucky placement of its buffers."""
     exe = _harness(mujoco)
+    best: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "model.xml")
         with open(path, "w") as f:
             f.write(xml)
-        r = subprocess.run(
-            [exe, path, str(n_forward), str(n_steps), str(reps)], capture_output=True, text=True, check=False
-        )
-        if r.returncode:
-            raise RuntimeError(f"mujoco_loop failed: {r.stderr.strip()[:500]}")
-        return json.loads(r.stdout)
+        for _ in range(processes):
+            r = subprocess.run(
+                [exe, path, str(n_forward), str(n_steps), str(reps)],
+                capture_output=True,
+                text=True,
+                check=False,
+            )
+            if r.returncode:
+                raise RuntimeError(f"mujoco_loop failed: {r.stderr.strip()[:500]}")
+            one = json.loads(r.stdout)
+            if not best:
+                best = one
+            for key in ("forward_us", "step_us"):
+                best[key] = min(best[key], one[key])
+        best["processes"] = processes
+        return best

@@ -87,7 +87,9 @@ def measure(reps, rounds):
                     best = min(best, time.perf_counter() - t0)
                 t[path] = min(t.get(path, float("inf")), best / k * 1e9)
         nl, factor, nu = features(M, m.nu)
-        rows.append(dict(kind=kind, n=n, nl=nl, factor=factor, nu=nu, dense_ns=t["dense"], rec_ns=t["recursive"]))
+        rows.append(
+            dict(kind=kind, n=n, nl=nl, factor=factor, nu=nu, dense_ns=t["dense"], rec_ns=t["recursive"])
+        )
         print(f"{kind:9s} {n:4d}  dense {t['dense']:9.0f} ns  recursive {t['recursive']:9.0f} ns", flush=True)
     return rows
 
@@ -110,7 +112,9 @@ def main():
     rows = measure(a.reps, a.rounds)
     cd, cr = fit(rows)
     print(f"DENSE_CONST = {cd[0]:.1f}\nDENSE_PER_LINK = {cd[1]:.1f}\nDENSE_PER_FACTOR = {cd[2]:.2f}")
-    print(f"RECURSIVE_CONST = {cr[0]:.1f}\nRECURSIVE_PER_LINK = {cr[1]:.1f}\nRECURSIVE_PER_SPEED = {cr[2]:.1f}")
+    print(
+        f"RECURSIVE_CONST = {cr[0]:.1f}\nRECURSIVE_PER_LINK = {cr[1]:.1f}\nRECURSIVE_PER_SPEED = {cr[2]:.1f}"
+    )
     for r in rows:
         pred_rec = cd @ [1, r["nl"], r["factor"]] > cr @ [1, r["nl"], r["nu"]]
         fast_rec = r["rec_ns"] < r["dense_ns"]

@@ -190,7 +190,7 @@ def peers(reps, rk4_steps=2000):
         step_t, fwd_t = py_rows()  # as the bindings leave it after import: profiler timer installed
         timer_was_set = clear_profiler_timer(mj)
         step_py, fwd_py = py_rows()
-        c = c_loop(mj, MJCF, n_forward=2000, n_steps=rk4_steps, reps=nrep)
+        c = c_loop(mj, MJCF, n_forward=2000, n_steps=rk4_steps, reps=nrep, processes=5)
         out["mujoco"] = {
             "version": mj.__version__,
             "profiler_timer_installed_on_import": timer_was_set,
