@@ -921,6 +921,241 @@ def aba(
             )
             continue
 
+        # A free root (six unlocked speeds, no parent) written out in the same way: U, D and its
+        # factor in scalar locals, stored for the forward pass (the general loops cost about a
+        # fifth of the recursion of the rigid 12-DoF chain).
+        if nj == 6 and p < 0 and not _any_locked(locked, ua, nj):
+            a00, a01, a02, a03, a04, a05 = W[o + 0], W[o + 1], W[o + 2], W[o + 3], W[o + 4], W[o + 5]
+            a10, a11, a12, a13, a14, a15 = W[o + 6], W[o + 7], W[o + 8], W[o + 9], W[o + 10], W[o + 11]
+            a20, a21, a22, a23, a24, a25 = W[o + 12], W[o + 13], W[o + 14], W[o + 15], W[o + 16], W[o + 17]
+            a30, a31, a32, a33, a34, a35 = W[o + 18], W[o + 19], W[o + 20], W[o + 21], W[o + 22], W[o + 23]
+            a40, a41, a42, a43, a44, a45 = W[o + 24], W[o + 25], W[o + 26], W[o + 27], W[o + 28], W[o + 29]
+            a50, a51, a52, a53, a54, a55 = W[o + 30], W[o + 31], W[o + 32], W[o + 33], W[o + 34], W[o + 35]
+            s00, s01, s02 = Vp[k, 0, ua], Vp[k, 1, ua], Vp[k, 2, ua]
+            s03, s04, s05 = Om[k, 0, ua], Om[k, 1, ua], Om[k, 2, ua]
+            u00 = (a00 * s00 + a01 * s01 + a02 * s02) + (a03 * s03 + a04 * s04 + a05 * s05)
+            u01 = (a10 * s00 + a11 * s01 + a12 * s02) + (a13 * s03 + a14 * s04 + a15 * s05)
+            u02 = (a20 * s00 + a21 * s01 + a22 * s02) + (a23 * s03 + a24 * s04 + a25 * s05)
+            u03 = (a30 * s00 + a31 * s01 + a32 * s02) + (a33 * s03 + a34 * s04 + a35 * s05)
+            u04 = (a40 * s00 + a41 * s01 + a42 * s02) + (a43 * s03 + a44 * s04 + a45 * s05)
+            u05 = (a50 * s00 + a51 * s01 + a52 * s02) + (a53 * s03 + a54 * s04 + a55 * s05)
+            U[ua, 0], U[ua, 1], U[ua, 2], U[ua, 3], U[ua, 4], U[ua, 5] = u00, u01, u02, u03, u04, u05
+            v0 = Q[ua] - (
+                (s00 * W[o + 36] + s01 * W[o + 37] + s02 * W[o + 38])
+                + (s03 * W[o + 39] + s04 * W[o + 40] + s05 * W[o + 41])
+            )
+            uj[ua] = v0
+            s10, s11, s12 = Vp[k, 0, ua + 1], Vp[k, 1, ua + 1], Vp[k, 2, ua + 1]
+            s13, s14, s15 = Om[k, 0, ua + 1], Om[k, 1, ua + 1], Om[k, 2, ua + 1]
+            u10 = (a00 * s10 + a01 * s11 + a02 * s12) + (a03 * s13 + a04 * s14 + a05 * s15)
+            u11 = (a10 * s10 + a11 * s11 + a12 * s12) + (a13 * s13 + a14 * s14 + a15 * s15)
+            u12 = (a20 * s10 + a21 * s11 + a22 * s12) + (a23 * s13 + a24 * s14 + a25 * s15)
+            u13 = (a30 * s10 + a31 * s11 + a32 * s12) + (a33 * s13 + a34 * s14 + a35 * s15)
+            u14 = (a40 * s10 + a41 * s11 + a42 * s12) + (a43 * s13 + a44 * s14 + a45 * s15)
+            u15 = (a50 * s10 + a51 * s11 + a52 * s12) + (a53 * s13 + a54 * s14 + a55 * s15)
+            U[ua + 1, 0], U[ua + 1, 1], U[ua + 1, 2], U[ua + 1, 3], U[ua + 1, 4], U[ua + 1, 5] = (
+                u10,
+                u11,
+                u12,
+                u13,
+                u14,
+                u15,
+            )
+            v1 = Q[ua + 1] - (
+                (s10 * W[o + 36] + s11 * W[o + 37] + s12 * W[o + 38])
+                + (s13 * W[o + 39] + s14 * W[o + 40] + s15 * W[o + 41])
+            )
+            uj[ua + 1] = v1
+            s20, s21, s22 = Vp[k, 0, ua + 2], Vp[k, 1, ua + 2], Vp[k, 2, ua + 2]
+            s23, s24, s25 = Om[k, 0, ua + 2], Om[k, 1, ua + 2], Om[k, 2, ua + 2]
+            u20 = (a00 * s20 + a01 * s21 + a02 * s22) + (a03 * s23 + a04 * s24 + a05 * s25)
+            u21 = (a10 * s20 + a11 * s21 + a12 * s22) + (a13 * s23 + a14 * s24 + a15 * s25)
+            u22 = (a20 * s20 + a21 * s21 + a22 * s22) + (a23 * s23 + a24 * s24 + a25 * s25)
+            u23 = (a30 * s20 + a31 * s21 + a32 * s22) + (a33 * s23 + a34 * s24 + a35 * s25)
+            u24 = (a40 * s20 + a41 * s21 + a42 * s22) + (a43 * s23 + a44 * s24 + a45 * s25)
+            u25 = (a50 * s20 + a51 * s21 + a52 * s22) + (a53 * s23 + a54 * s24 + a55 * s25)
+            U[ua + 2, 0], U[ua + 2, 1], U[ua + 2, 2], U[ua + 2, 3], U[ua + 2, 4], U[ua + 2, 5] = (
+                u20,
+                u21,
+                u22,
+                u23,
+                u24,
+                u25,
+            )
+            v2 = Q[ua + 2] - (
+                (s20 * W[o + 36] + s21 * W[o + 37] + s22 * W[o + 38])
+                + (s23 * W[o + 39] + s24 * W[o + 40] + s25 * W[o + 41])
+            )
+            uj[ua + 2] = v2
+            s30, s31, s32 = Vp[k, 0, ua + 3], Vp[k, 1, ua + 3], Vp[k, 2, ua + 3]
+            s33, s34, s35 = Om[k, 0, ua + 3], Om[k, 1, ua + 3], Om[k, 2, ua + 3]
+            u30 = (a00 * s30 + a01 * s31 + a02 * s32) + (a03 * s33 + a04 * s34 + a05 * s35)
+            u31 = (a10 * s30 + a11 * s31 + a12 * s32) + (a13 * s33 + a14 * s34 + a15 * s35)
+            u32 = (a20 * s30 + a21 * s31 + a22 * s32) + (a23 * s33 + a24 * s34 + a25 * s35)
+            u33 = (a30 * s30 + a31 * s31 + a32 * s32) + (a33 * s33 + a34 * s34 + a35 * s35)
+            u34 = (a40 * s30 + a41 * s31 + a42 * s32) + (a43 * s33 + a44 * s34 + a45 * s35)
+            u35 = (a50 * s30 + a51 * s31 + a52 * s32) + (a53 * s33 + a54 * s34 + a55 * s35)
+            U[ua + 3, 0], U[ua + 3, 1], U[ua + 3, 2], U[ua + 3, 3], U[ua + 3, 4], U[ua + 3, 5] = (
+                u30,
+                u31,
+                u32,
+                u33,
+                u34,
+                u35,
+            )
+            v3 = Q[ua + 3] - (
+                (s30 * W[o + 36] + s31 * W[o + 37] + s32 * W[o + 38])
+                + (s33 * W[o + 39] + s34 * W[o + 40] + s35 * W[o + 41])
+            )
+            uj[ua + 3] = v3
+            s40, s41, s42 = Vp[k, 0, ua + 4], Vp[k, 1, ua + 4], Vp[k, 2, ua + 4]
+            s43, s44, s45 = Om[k, 0, ua + 4], Om[k, 1, ua + 4], Om[k, 2, ua + 4]
+            u40 = (a00 * s40 + a01 * s41 + a02 * s42) + (a03 * s43 + a04 * s44 + a05 * s45)
+            u41 = (a10 * s40 + a11 * s41 + a12 * s42) + (a13 * s43 + a14 * s44 + a15 * s45)
+            u42 = (a20 * s40 + a21 * s41 + a22 * s42) + (a23 * s43 + a24 * s44 + a25 * s45)
+            u43 = (a30 * s40 + a31 * s41 + a32 * s42) + (a33 * s43 + a34 * s44 + a35 * s45)
+            u44 = (a40 * s40 + a41 * s41 + a42 * s42) + (a43 * s43 + a44 * s44 + a45 * s45)
+            u45 = (a50 * s40 + a51 * s41 + a52 * s42) + (a53 * s43 + a54 * s44 + a55 * s45)
+            U[ua + 4, 0], U[ua + 4, 1], U[ua + 4, 2], U[ua + 4, 3], U[ua + 4, 4], U[ua + 4, 5] = (
+                u40,
+                u41,
+                u42,
+                u43,
+                u44,
+                u45,
+            )
+            v4 = Q[ua + 4] - (
+                (s40 * W[o + 36] + s41 * W[o + 37] + s42 * W[o + 38])
+                + (s43 * W[o + 39] + s44 * W[o + 40] + s45 * W[o + 41])
+            )
+            uj[ua + 4] = v4
+            s50, s51, s52 = Vp[k, 0, ua + 5], Vp[k, 1, ua + 5], Vp[k, 2, ua + 5]
+            s53, s54, s55 = Om[k, 0, ua + 5], Om[k, 1, ua + 5], Om[k, 2, ua + 5]
+            u50 = (a00 * s50 + a01 * s51 + a02 * s52) + (a03 * s53 + a04 * s54 + a05 * s55)
+            u51 = (a10 * s50 + a11 * s51 + a12 * s52) + (a13 * s53 + a14 * s54 + a15 * s55)
+            u52 = (a20 * s50 + a21 * s51 + a22 * s52) + (a23 * s53 + a24 * s54 + a25 * s55)
+            u53 = (a30 * s50 + a31 * s51 + a32 * s52) + (a33 * s53 + a34 * s54 + a35 * s55)
+            u54 = (a40 * s50 + a41 * s51 + a42 * s52) + (a43 * s53 + a44 * s54 + a45 * s55)
+            u55 = (a50 * s50 + a51 * s51 + a52 * s52) + (a53 * s53 + a54 * s54 + a55 * s55)
+            U[ua + 5, 0], U[ua + 5, 1], U[ua + 5, 2], U[ua + 5, 3], U[ua + 5, 4], U[ua + 5, 5] = (
+                u50,
+                u51,
+                u52,
+                u53,
+                u54,
+                u55,
+            )
+            v5 = Q[ua + 5] - (
+                (s50 * W[o + 36] + s51 * W[o + 37] + s52 * W[o + 38])
+                + (s53 * W[o + 39] + s54 * W[o + 40] + s55 * W[o + 41])
+            )
+            uj[ua + 5] = v5
+            d00 = (s00 * u00 + s01 * u01) + ((s02 * u02 + s03 * u03) + (s04 * u04 + s05 * u05))
+            Mdiag[ua, ua] = d00
+            d10 = (s10 * u00 + s11 * u01) + ((s12 * u02 + s13 * u03) + (s14 * u04 + s15 * u05))
+            d11 = (s10 * u10 + s11 * u11) + ((s12 * u12 + s13 * u13) + (s14 * u14 + s15 * u15))
+            Mdiag[ua + 1, ua + 1] = d11
+            d20 = (s20 * u00 + s21 * u01) + ((s22 * u02 + s23 * u03) + (s24 * u04 + s25 * u05))
+            d21 = (s20 * u10 + s21 * u11) + ((s22 * u12 + s23 * u13) + (s24 * u14 + s25 * u15))
+            d22 = (s20 * u20 + s21 * u21) + ((s22 * u22 + s23 * u23) + (s24 * u24 + s25 * u25))
+            Mdiag[ua + 2, ua + 2] = d22
+            d30 = (s30 * u00 + s31 * u01) + ((s32 * u02 + s33 * u03) + (s34 * u04 + s35 * u05))
+            d31 = (s30 * u10 + s31 * u11) + ((s32 * u12 + s33 * u13) + (s34 * u14 + s35 * u15))
+            d32 = (s30 * u20 + s31 * u21) + ((s32 * u22 + s33 * u23) + (s34 * u24 + s35 * u25))
+            d33 = (s30 * u30 + s31 * u31) + ((s32 * u32 + s33 * u33) + (s34 * u34 + s35 * u35))
+            Mdiag[ua + 3, ua + 3] = d33
+            d40 = (s40 * u00 + s41 * u01) + ((s42 * u02 + s43 * u03) + (s44 * u04 + s45 * u05))
+            d41 = (s40 * u10 + s41 * u11) + ((s42 * u12 + s43 * u13) + (s44 * u14 + s45 * u15))
+            d42 = (s40 * u20 + s41 * u21) + ((s42 * u22 + s43 * u23) + (s44 * u24 + s45 * u25))
+            d43 = (s40 * u30 + s41 * u31) + ((s42 * u32 + s43 * u33) + (s44 * u34 + s45 * u35))
+            d44 = (s40 * u40 + s41 * u41) + ((s42 * u42 + s43 * u43) + (s44 * u44 + s45 * u45))
+            Mdiag[ua + 4, ua + 4] = d44
+            d50 = (s50 * u00 + s51 * u01) + ((s52 * u02 + s53 * u03) + (s54 * u04 + s55 * u05))
+            d51 = (s50 * u10 + s51 * u11) + ((s52 * u12 + s53 * u13) + (s54 * u14 + s55 * u15))
+            d52 = (s50 * u20 + s51 * u21) + ((s52 * u22 + s53 * u23) + (s54 * u24 + s55 * u25))
+            d53 = (s50 * u30 + s51 * u31) + ((s52 * u32 + s53 * u33) + (s54 * u34 + s55 * u35))
+            d54 = (s50 * u40 + s51 * u41) + ((s52 * u42 + s53 * u43) + (s54 * u44 + s55 * u45))
+            d55 = (s50 * u50 + s51 * u51) + ((s52 * u52 + s53 * u53) + (s54 * u54 + s55 * u55))
+            Mdiag[ua + 5, ua + 5] = d55
+            g = d00
+            if not g > 0.0:
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[ua, ua] = 0.0
+                return False
+            e00 = math.sqrt(g)
+            e10 = (d10) / e00
+            e20 = (d20) / e00
+            e30 = (d30) / e00
+            e40 = (d40) / e00
+            e50 = (d50) / e00
+            g = (d11) - e10 * e10
+            if not g > 0.0:
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[ua + 1, ua + 1] = 0.0
+                return False
+            e11 = math.sqrt(g)
+            e21 = ((d21) - e20 * e10) / e11
+            e31 = ((d31) - e30 * e10) / e11
+            e41 = ((d41) - e40 * e10) / e11
+            e51 = ((d51) - e50 * e10) / e11
+            g = ((d22) - e20 * e20) - e21 * e21
+            if not g > 0.0:
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[ua + 2, ua + 2] = 0.0
+                return False
+            e22 = math.sqrt(g)
+            e32 = (((d32) - e30 * e20) - e31 * e21) / e22
+            e42 = (((d42) - e40 * e20) - e41 * e21) / e22
+            e52 = (((d52) - e50 * e20) - e51 * e21) / e22
+            g = (((d33) - e30 * e30) - e31 * e31) - e32 * e32
+            if not g > 0.0:
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[ua + 3, ua + 3] = 0.0
+                return False
+            e33 = math.sqrt(g)
+            e43 = ((((d43) - e40 * e30) - e41 * e31) - e42 * e32) / e33
+            e53 = ((((d53) - e50 * e30) - e51 * e31) - e52 * e32) / e33
+            g = ((((d44) - e40 * e40) - e41 * e41) - e42 * e42) - e43 * e43
+            if not g > 0.0:
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[ua + 4, ua + 4] = 0.0
+                return False
+            e44 = math.sqrt(g)
+            e54 = (((((d54) - e50 * e40) - e51 * e41) - e52 * e42) - e53 * e43) / e44
+            g = (((((d55) - e50 * e50) - e51 * e51) - e52 * e52) - e53 * e53) - e54 * e54
+            if not g > 0.0:
+                for c in range(udot.shape[0]):
+                    Mdiag[c, c] = 1.0
+                Mdiag[ua + 5, ua + 5] = 0.0
+                return False
+            e55 = math.sqrt(g)
+            Lf[ua, 0] = e00
+            Lf[ua + 1, 0] = e10
+            Lf[ua + 1, 1] = e11
+            Lf[ua + 2, 0] = e20
+            Lf[ua + 2, 1] = e21
+            Lf[ua + 2, 2] = e22
+            Lf[ua + 3, 0] = e30
+            Lf[ua + 3, 1] = e31
+            Lf[ua + 3, 2] = e32
+            Lf[ua + 3, 3] = e33
+            Lf[ua + 4, 0] = e40
+            Lf[ua + 4, 1] = e41
+            Lf[ua + 4, 2] = e42
+            Lf[ua + 4, 3] = e43
+            Lf[ua + 4, 4] = e44
+            Lf[ua + 5, 0] = e50
+            Lf[ua + 5, 1] = e51
+            Lf[ua + 5, 2] = e52
+            Lf[ua + 5, 3] = e53
+            Lf[ua + 5, 4] = e54
+            Lf[ua + 5, 5] = e55
+            continue
         # U = IA S, D = S^T U (lower triangle into Lf), u = Q - S^T pA; a locked column of S is zero
         for a in range(nj):
             col = ua + a
