@@ -19,16 +19,17 @@ PATHS = {"dense": PATH_DENSE, "recursive": PATH_RECURSIVE}
 # machine (`python benchmarks/path_costs.py`, 2026-12-22). dense = constant + per link + per
 # multiply-add of the factorisation (sum over speeds of depth (depth - 1) / 2, nu^3 / 6 on a chain);
 # recursive = constant + per link + per speed. Only which estimate is smaller matters: it decides
-# the path, and it picked the faster one at every size of that fit but the ball chain of 5 and the
-# cluster of 8, where the two paths are within 2 and 3 % of each other. The trees of the fit are rigid
+# the path, and it picked the faster one at every size of that fit but the ball chain of 5, where
+# the two paths are within 4 % of each other (and the rigid clusters of 3-8 canopies, within 0-7 %,
+# went either way between runs of that day). The trees of the fit are rigid
 # (their composite inertias take the 10-number form); a tree with apparent mass assembles in the
 # 6x6 form, a little slower per link on the dense path, so for it the dense estimate is low.
-DENSE_CONST = 362.3
-DENSE_PER_LINK = 177.2
-DENSE_PER_FACTOR = 1.99
-RECURSIVE_CONST = 281.1
-RECURSIVE_PER_LINK = 160.6
-RECURSIVE_PER_SPEED = 102.0
+DENSE_CONST = 299.1
+DENSE_PER_LINK = 184.5
+DENSE_PER_FACTOR = 1.93
+RECURSIVE_CONST = 262.4
+RECURSIVE_PER_LINK = 162.2
+RECURSIVE_PER_SPEED = 98.4
 
 
 def choose_path(setting: str, sup_ptr, link_nu, nu: int) -> int:
