@@ -33,7 +33,7 @@ from kanemb.forces.registry import FAMILIES, OUTPUT_SLOT
 
 _LINK_FIELDS = (
     "nq nu link_parent link_type link_qadr link_uadr link_nq link_nu link_sp link_Rpf link_sc link_Rcf "
-    "link_frames_eye link_ax1 link_ax2 link_mass link_inertia link_body link_has_added link_sub_added sup_ptr "
+    "link_frames_eye link_ax1 link_ax2 link_mass link_inertia link_body link_has_added sup_ptr "
     "sup_idx locked0 env qgain "
     "dyn_path"
 )
@@ -242,7 +242,6 @@ def pack_system(system, tabulate: bool = True) -> PackedSystem:
             force_index[f.name] = (fam, row, f)
         for k in fam.added_mass_links(packed):
             arr["link_has_added"][k] = True
-    arr["link_sub_added"] = subtree_has_added(arr["link_parent"], arr["link_has_added"])
     unknown = [f for f in system.forces if f.name not in force_index]
     if unknown:
         raise ModelError(f"force '{unknown[0].name}': unknown force family '{unknown[0].family}'")
@@ -303,7 +302,6 @@ def repack_forces(packed: PackedSystem, system, names) -> PackedSystem | None:
         for k in fam.added_mass_links(fam_arrays):
             has_added[k] = True
     update["link_has_added"] = has_added
-    update["link_sub_added"] = subtree_has_added(packed.arrays.link_parent, has_added)
     return PackedSystem(
         system,
         packed.arrays._replace(**update),
@@ -315,22 +313,6 @@ def repack_forces(packed: PackedSystem, system, names) -> PackedSystem | None:
         packed.x0,
         packed.python_loads,
     )
-
-
-def subtree_has_added(link_parent, has_added) -> np.ndarray:
-    """Per link, whether any link of its subtree (itself included) carries apparent or included mass
-    (`link_sub_added`): the composite inertia of a subtree without it keeps the 10 numbers of a
-    rigid body (mass, first moment, inertia), which the mass-matrix assembly sums in that form.
-
-    >>> subtree_has_added(np.array([-1, 0, 1, 0]), np.array([False, False, True, False])).tolist()
-    [True, True, True, False]
-    """
-    sub = np.array(has_added, dtype=np.bool_)
-    for k in range(len(link_parent) - 1, -1, -1):  # topological order: children after parents
-        p = int(link_parent[k])
-        if p >= 0 and sub[k]:
-            sub[p] = True
-    return sub
 
 
 def _world_point(j):

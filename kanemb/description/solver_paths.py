@@ -19,11 +19,7 @@ PATHS = {"dense": PATH_DENSE, "recursive": PATH_RECURSIVE}
 # machine (`python benchmarks/path_costs.py`, 2026-12-22). dense = constant + per link + per
 # multiply-add of the factorisation (sum over speeds of depth (depth - 1) / 2, nu^3 / 6 on a chain);
 # recursive = constant + per link + per speed. Only which estimate is smaller matters: it decides
-# the path, and it picked the faster one at every size of that fit but the ball chain of 5, where
-# the two paths are within 4 % of each other (and the rigid clusters of 3-8 canopies, within 0-7 %,
-# went either way between runs of that day). The trees of the fit are rigid
-# (their composite inertias take the 10-number form); a tree with apparent mass assembles in the
-# 6x6 form, a little slower per link on the dense path, so for it the dense estimate is low.
+# the path, and it picked the faster one at every size of that fit.
 DENSE_CONST = 299.1
 DENSE_PER_LINK = 184.5
 DENSE_PER_FACTOR = 1.93

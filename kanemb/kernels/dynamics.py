@@ -77,7 +77,6 @@ def assemble_dense(M, D):
         M.link_uadr,
         M.link_nu,
         M.link_has_added,
-        M.link_sub_added,
         D.R,
         D.r,
         D.v,
@@ -112,7 +111,6 @@ def crba(
     link_uadr,
     link_nu,
     link_has_added,
-    link_sub_added,
     R,
     r,
     v,
@@ -142,25 +140,15 @@ def crba(
     kanemb.kernels.recursive.workspace_size(nl) floats (per link Ic, 6x6 row-major, then hc). Entries of
     Mm between speeds of different branches are never written (they are zero: make_data allocates
     Mm with zeros). A locked speed gets the identity row and column and a zero right-hand side.
-
-    The composite inertia of a subtree without apparent or included mass (`link_sub_added` false)
-    is a rigid body's, Ic = [[m 1, -[c x]], [[c x], J]] about the link's CM with c the first moment
-    and J the inertia about that point, and is kept as those 10 numbers (W[o], W[o+1:4], J's upper
-    triangle in W[o+4:10]): shifting it to the parent's CM is J += (2 l.c + m |l|^2) 1 - (l c^T + c l^T)
-    - m l l^T, c += m l, and its product with a joint column is written out. This is where the
-    rigid chains and clusters spend most of the assembly; with apparent mass the 6x6 form is kept.
     """
     nl = link_parent.shape[0]
     PL = 42
     for k in range(nl):
         o = PL * k
         m = m_[k]
-        compact = not link_sub_added[k]
+        for i in range(PL):
+            W[o + i] = 0.0
         if m == 0.0 and not link_has_added[k]:
-            for i in range(10 if compact else 36):
-                W[o + i] = 0.0
-            for i in range(36, PL):
-                W[o + i] = 0.0
             continue
         R00, R01, R02, R10, R11, R12, R20, R21, R22 = load33(R, k)
         I00, I01, I02, I10, I11, I12, I20, I21, I22 = rotate_tensor33(
@@ -180,13 +168,6 @@ def crba(
         W[o + 39] = T[k, 0] - (I00 * al0 + I01 * al1 + I02 * al2) - idw0 - (w1 * Iw2 - w2 * Iw1)
         W[o + 40] = T[k, 1] - (I10 * al0 + I11 * al1 + I12 * al2) - idw1 - (w2 * Iw0 - w0 * Iw2)
         W[o + 41] = T[k, 2] - (I20 * al0 + I21 * al1 + I22 * al2) - idw2 - (w0 * Iw1 - w1 * Iw0)
-        if compact:
-            W[o], W[o + 1], W[o + 2], W[o + 3] = m, 0.0, 0.0, 0.0
-            W[o + 4], W[o + 5], W[o + 6] = I00, I01, I02
-            W[o + 7], W[o + 8], W[o + 9] = I11, I12, I22
-            continue
-        for i in range(36):
-            W[o + i] = 0.0
         W[o], W[o + 7], W[o + 14] = m, m, m
         W[o + 21], W[o + 22], W[o + 23] = I00, I01, I02
         W[o + 27], W[o + 28], W[o + 29] = I10, I11, I12
@@ -210,23 +191,28 @@ def crba(
         o = PL * k
         ua = link_uadr[k]
         nj = link_nu[k]
-        compact = not link_sub_added[k]
-        cm = W[o]
-        c0, c1, c2 = W[o + 1], W[o + 2], W[o + 3]
-        J00, J01, J02, J11, J12, J22 = W[o + 4], W[o + 5], W[o + 6], W[o + 7], W[o + 8], W[o + 9]
         for a in range(nj):
             col = ua + a
             s0, s1, s2, s3, s4, s5 = S[col, 0], S[col, 1], S[col, 2], S[col, 3], S[col, 4], S[col, 5]
             # f = Ic^T S_a, the 6-vector whose dot with the (carried) columns S_b gives M[a, b]
-            if compact:  # [m s_v - c x s_w; c x s_v + J s_w]
-                f0 = cm * s0 - (c1 * s5 - c2 * s4)
-                f1 = cm * s1 - (c2 * s3 - c0 * s5)
-                f2 = cm * s2 - (c0 * s4 - c1 * s3)
-                f3 = (c1 * s2 - c2 * s1) + (J00 * s3 + J01 * s4 + J02 * s5)
-                f4 = (c2 * s0 - c0 * s2) + (J01 * s3 + J11 * s4 + J12 * s5)
-                f5 = (c0 * s1 - c1 * s0) + (J02 * s3 + J12 * s4 + J22 * s5)
-            else:
-                f0, f1, f2, f3, f4, f5 = _times_columns(W, o, s0, s1, s2, s3, s4, s5)
+            f0 = (W[o] * s0 + W[o + 6] * s1 + W[o + 12] * s2) + (
+                W[o + 18] * s3 + W[o + 24] * s4 + W[o + 30] * s5
+            )
+            f1 = (W[o + 1] * s0 + W[o + 7] * s1 + W[o + 13] * s2) + (
+                W[o + 19] * s3 + W[o + 25] * s4 + W[o + 31] * s5
+            )
+            f2 = (W[o + 2] * s0 + W[o + 8] * s1 + W[o + 14] * s2) + (
+                W[o + 20] * s3 + W[o + 26] * s4 + W[o + 32] * s5
+            )
+            f3 = (W[o + 3] * s0 + W[o + 9] * s1 + W[o + 15] * s2) + (
+                W[o + 21] * s3 + W[o + 27] * s4 + W[o + 33] * s5
+            )
+            f4 = (W[o + 4] * s0 + W[o + 10] * s1 + W[o + 16] * s2) + (
+                W[o + 22] * s3 + W[o + 28] * s4 + W[o + 34] * s5
+            )
+            f5 = (W[o + 5] * s0 + W[o + 11] * s1 + W[o + 17] * s2) + (
+                W[o + 23] * s3 + W[o + 29] * s4 + W[o + 35] * s5
+            )
             rhs[col] = Q[col] + (
                 (s0 * W[o + 36] + s1 * W[o + 37] + s2 * W[o + 38])
                 + (s3 * W[o + 39] + s4 * W[o + 40] + s5 * W[o + 41])
@@ -265,69 +251,7 @@ def crba(
             W[po + 39] += W[o + 39] + (l1 * h2 - l2 * h1)
             W[po + 40] += W[o + 40] + (l2 * h0 - l0 * h2)
             W[po + 41] += W[o + 41] + (l0 * h1 - l1 * h0)
-            if not compact:
-                recursive.add_shifted(W, o, po, l0, l1, l2)
-                continue
-            # the rigid composite carried to the parent's CM (docstring), then added there
-            lc = 2.0 * (l0 * c0 + l1 * c1 + l2 * c2) + cm * (l0 * l0 + l1 * l1 + l2 * l2)
-            d00 = J00 + (lc - 2.0 * l0 * c0 - cm * l0 * l0)
-            d11 = J11 + (lc - 2.0 * l1 * c1 - cm * l1 * l1)
-            d22 = J22 + (lc - 2.0 * l2 * c2 - cm * l2 * l2)
-            d01 = J01 - (l0 * c1 + l1 * c0 + cm * l0 * l1)
-            d02 = J02 - (l0 * c2 + l2 * c0 + cm * l0 * l2)
-            d12 = J12 - (l1 * c2 + l2 * c1 + cm * l1 * l2)
-            e0, e1, e2 = c0 + cm * l0, c1 + cm * l1, c2 + cm * l2
-            if not link_sub_added[p]:
-                W[po] += cm
-                W[po + 1] += e0
-                W[po + 2] += e1
-                W[po + 3] += e2
-                W[po + 4] += d00
-                W[po + 5] += d01
-                W[po + 6] += d02
-                W[po + 7] += d11
-                W[po + 8] += d12
-                W[po + 9] += d22
-                continue
-            W[po] += cm  # into the parent's 6x6: [[m 1, -[c x]], [[c x], J]]
-            W[po + 7] += cm
-            W[po + 14] += cm
-            W[po + 4] += e2
-            W[po + 5] -= e1
-            W[po + 9] -= e2
-            W[po + 11] += e0
-            W[po + 15] += e1
-            W[po + 16] -= e0
-            W[po + 19] -= e2
-            W[po + 20] += e1
-            W[po + 24] += e2
-            W[po + 26] -= e0
-            W[po + 30] -= e1
-            W[po + 31] += e0
-            W[po + 21] += d00
-            W[po + 22] += d01
-            W[po + 23] += d02
-            W[po + 27] += d01
-            W[po + 28] += d11
-            W[po + 29] += d12
-            W[po + 33] += d02
-            W[po + 34] += d12
-            W[po + 35] += d22
-
-
-@kernel
-def _times_columns(W, o, s0, s1, s2, s3, s4, s5):
-    """W[o:o+36] (a 6x6 composite inertia, row-major) transposed times the column s."""
-    return (
-        (W[o] * s0 + W[o + 6] * s1 + W[o + 12] * s2) + (W[o + 18] * s3 + W[o + 24] * s4 + W[o + 30] * s5),
-        (W[o + 1] * s0 + W[o + 7] * s1 + W[o + 13] * s2) + (W[o + 19] * s3 + W[o + 25] * s4 + W[o + 31] * s5),
-        (W[o + 2] * s0 + W[o + 8] * s1 + W[o + 14] * s2) + (W[o + 20] * s3 + W[o + 26] * s4 + W[o + 32] * s5),
-        (W[o + 3] * s0 + W[o + 9] * s1 + W[o + 15] * s2) + (W[o + 21] * s3 + W[o + 27] * s4 + W[o + 33] * s5),
-        (W[o + 4] * s0 + W[o + 10] * s1 + W[o + 16] * s2)
-        + (W[o + 22] * s3 + W[o + 28] * s4 + W[o + 34] * s5),
-        (W[o + 5] * s0 + W[o + 11] * s1 + W[o + 17] * s2)
-        + (W[o + 23] * s3 + W[o + 29] * s4 + W[o + 35] * s5),
-    )
+            recursive.add_shifted(W, o, po, l0, l1, l2)
 
 
 @kernel(inline="always")

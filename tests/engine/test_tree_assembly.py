@@ -63,11 +63,10 @@ def _burning_cluster():
 
 
 def _rigid_branch_beside_apparent_mass():
-    """The PRPS with a rigid two-link branch on the canopy and one on the payload: the canopy's and
-    the payload's composite inertias are general 6x6 (the canopy carries apparent mass) and receive
-    the rigid branches' composites in the 10-number form of a rigid body
-    (kanemb.kernels.dynamics.crba). The canopy's ball joint columns have a linear part (its CM is
-    off the joint), so every block of the canopy's composite enters the mass matrix."""
+    """The PRPS with a rigid two-link branch on the canopy and a sliding box on the payload: rigid
+    subtrees summed into composites that carry apparent mass. The canopy's ball joint columns have
+    a linear part (its CM is off the joint), so every block of the canopy's composite enters the
+    mass matrix."""
     s = prps_system(open_at_start=False, t_line_stretch=0.0)
     s.add_body(kb.Body("arm", mass=3.0, inertia=[0.4, 0.3, 0.2], cm=[0.1, -0.2, -0.6]))
     s.add_body(kb.Body("tip", mass=1.5, inertia=[0.05, 0.08, 0.06], cm=[0.3, 0.1, -0.2]))
@@ -85,10 +84,7 @@ def _rigid_branch_beside_apparent_mass():
     s.add_joint(kb.Joint("tip_ball", type="ball", parent="arm", child="tip", parent_point=[0.0, 0.3, -1.0]))
     s.add_body(kb.Body("box", mass=2.0, inertia=[0.1, 0.2, 0.15], cm=[0.2, 0.0, 0.1]))
     s.add_joint(kb.Joint("box_slide", type="prismatic", parent="payload", child="box", axis=[0.0, 0.6, 0.8]))
-    m = s.compile()
-    sub = m.arrays.link_sub_added
-    assert sub[0] and not sub[m.arrays.link_parent.shape[0] - 1]  # both forms are in this tree
-    return m
+    return s.compile()
 
 
 CASES = {
