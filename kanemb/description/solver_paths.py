@@ -19,7 +19,9 @@ PATHS = {"dense": PATH_DENSE, "recursive": PATH_RECURSIVE}
 # machine (`python benchmarks/path_costs.py`, 2026-12-22). dense = constant + per link + per
 # multiply-add of the factorisation (sum over speeds of depth (depth - 1) / 2, nu^3 / 6 on a chain);
 # recursive = constant + per link + per speed. Only which estimate is smaller matters: it decides
-# the path, and it picked the faster one at every size of that fit.
+# the path, and it picked the faster one at every size of that fit. (That fit ran with a rigid-body
+# form of the assembly that was then withdrawn; runs after it, on noisy cores, put the crossovers
+# at revolute 15-20 and ball 5-8 and the rigid clusters within 2-7 % of either path.)
 DENSE_CONST = 299.1
 DENSE_PER_LINK = 184.5
 DENSE_PER_FACTOR = 1.93
