@@ -19,11 +19,10 @@ import argparse
 import time
 
 import numpy as np
+from scaling import rhs_loop as _loop  # the compiled loop of the scaling rows
 from scipy.optimize import nnls
 
 import models
-from kanemb.kernels.jit import kernel
-from kanemb.kernels.rhs import rhs
 
 SIZES = (
     [("revolute", n) for n in (3, 5, 8, 10, 15, 20, 30, 50, 100)]
@@ -31,16 +30,6 @@ SIZES = (
     + [("cluster", n) for n in (1, 2, 3, 4, 5, 6, 8)]
     + [("rigid12", 1)]
 )
-
-
-@kernel(cache=False)
-def _loop(n, x, M, D, xd):
-    s = 0.0
-    for _i in range(n):
-        x[0] += 1e-12  # defeat hoisting; the value is irrelevant
-        rhs(0.5, x, M, D, xd)
-        s += xd[-1]
-    return s
 
 
 def _system(kind, n):
