@@ -19,6 +19,7 @@ import argparse
 import time
 
 import numpy as np
+from scaling import forced_model
 from scaling import rhs_loop as _loop  # the compiled loop of the scaling rows
 from scipy.optimize import nnls
 
@@ -60,14 +61,7 @@ def measure(reps, rounds):
         t = {}
         for _ in range(rounds):
             for path in ("dense", "recursive"):
-                s = _system(kind, n).copy()
-                s.set_solver(dynamics=path)
-                m = s.compile()
-                M, D = m.arrays, m.make_data()
-                x = m.initial_state()
-                x[m.nq :] += np.random.default_rng(0).normal(0.0, 0.1, m.nu)
-                xd = np.zeros_like(x)
-                k = max(5, int(20000 / (m.nu * m.nu)))
+                m, M, D, x, xd, k = forced_model(_system(kind, n), path)
                 _loop(2, x, M, D, xd)
                 best = float("inf")
                 for _r in range(reps):

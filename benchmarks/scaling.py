@@ -54,19 +54,25 @@ def _best(fn, n, reps):
     return b / n * 1e6
 
 
+def forced_model(system, path):
+    """(model, M, D, x, xd, n) for timing `system` with `solver.dynamics` set to `path` ("auto",
+    "dense" or "recursive"): the speeds perturbed from the initial state (seeded), and a loop count n
+    that keeps one repeat near 20,000 mass-matrix entries."""
+    s = system.copy()
+    s.set_solver(dynamics=path)
+    m = s.compile()
+    M, D = m.arrays, m.make_data()
+    x = m.initial_state()
+    x[m.nq :] += np.random.default_rng(0).normal(0.0, 0.1, m.nu)
+    return m, M, D, x, np.zeros_like(x), max(5, int(20000 / (m.nu * m.nu)))
+
+
 def kanemb_costs(system, reps):
     """us per RHS (kernel loop) on the path the model chooses and on each path forced, called; and
     on the chosen path inlined at the call site as the integrators evaluate it (rhs_inlined_us)."""
     out = {}
     for key, setting in (("rhs_us", "auto"), ("rhs_dense_us", "dense"), ("rhs_recursive_us", "recursive")):
-        s = system.copy()
-        s.set_solver(dynamics=setting)
-        m = s.compile()
-        M, D = m.arrays, m.make_data()
-        x = m.initial_state()
-        x[m.nq :] += np.random.default_rng(0).normal(0.0, 0.1, m.nu)
-        xd = np.zeros_like(x)
-        n = max(5, int(20000 / (m.nu * m.nu)))
+        m, M, D, x, xd, n = forced_model(system, setting)
         if setting == "auto":
             out.update(nu=m.nu, links=int(M.link_parent.shape[0]))
             out["recursive_chosen"] = bool(M.dyn_path == PATH_RECURSIVE)

@@ -369,13 +369,103 @@ def _axi_el(mn, ma, e, r, c):
 
 
 @kernel
-def _skew(p, r, c):
-    """Element (r, c) of [p x] (the matrix with [p x] y = p x y)."""
-    if r == 0:
-        return 0.0 if c == 0 else (-p[2] if c == 1 else p[1])
-    if r == 1:
-        return p[2] if c == 0 else (0.0 if c == 1 else -p[0])
-    return -p[1] if c == 0 else (p[0] if c == 1 else 0.0)
+def _axi33(mn, ma, e):
+    """mn 1 + (ma - mn) e e^T as a row-major 9-tuple."""
+    return (
+        _axi_el(mn, ma, e, 0, 0),
+        _axi_el(mn, ma, e, 0, 1),
+        _axi_el(mn, ma, e, 0, 2),
+        _axi_el(mn, ma, e, 1, 0),
+        _axi_el(mn, ma, e, 1, 1),
+        _axi_el(mn, ma, e, 1, 2),
+        _axi_el(mn, ma, e, 2, 0),
+        _axi_el(mn, ma, e, 2, 1),
+        _axi_el(mn, ma, e, 2, 2),
+    )
+
+
+@kernel
+def _skew33(p):
+    """[p x] as a row-major 9-tuple."""
+    return (0.0, -p[2], p[1], p[2], 0.0, -p[0], -p[1], p[0], 0.0)
+
+
+@kernel
+def _parallel_axis33(d, dd):
+    """(d.d) 1 - d d^T as a row-major 9-tuple (dd = d.d): the parallel-axis term per unit mass."""
+    return (
+        -d[0] * d[0] + dd,
+        -d[0] * d[1],
+        -d[0] * d[2],
+        -d[1] * d[0],
+        -d[1] * d[1] + dd,
+        -d[1] * d[2],
+        -d[2] * d[0],
+        -d[2] * d[1],
+        -d[2] * d[2] + dd,
+    )
+
+
+@kernel
+def _axpy33(a, k, b):
+    """a + k b for two 9-tuples."""
+    return (
+        a[0] + k * b[0],
+        a[1] + k * b[1],
+        a[2] + k * b[2],
+        a[3] + k * b[3],
+        a[4] + k * b[4],
+        a[5] + k * b[5],
+        a[6] + k * b[6],
+        a[7] + k * b[7],
+        a[8] + k * b[8],
+    )
+
+
+@kernel
+def _mul33(a, b):
+    """Product of two row-major 3x3 matrices given as 9-tuples, as a 9-tuple."""
+    return (
+        a[0] * b[0] + a[1] * b[3] + a[2] * b[6],
+        a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+        a[0] * b[2] + a[1] * b[5] + a[2] * b[8],
+        a[3] * b[0] + a[4] * b[3] + a[5] * b[6],
+        a[3] * b[1] + a[4] * b[4] + a[5] * b[7],
+        a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+        a[6] * b[0] + a[7] * b[3] + a[8] * b[6],
+        a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+        a[6] * b[2] + a[7] * b[5] + a[8] * b[8],
+    )
+
+
+@kernel
+def _sub33(a, b):
+    """a - b for two 9-tuples."""
+    return (
+        a[0] - b[0],
+        a[1] - b[1],
+        a[2] - b[2],
+        a[3] - b[3],
+        a[4] - b[4],
+        a[5] - b[5],
+        a[6] - b[6],
+        a[7] - b[7],
+        a[8] - b[8],
+    )
+
+
+@kernel
+def _add33(A, b, r0, c0, sign, m):
+    """A[b, r0:r0+3, c0:c0+3] += sign * m for a row-major 3x3 matrix m given as a 9-tuple."""
+    A[b, r0, c0] += sign * m[0]
+    A[b, r0, c0 + 1] += sign * m[1]
+    A[b, r0, c0 + 2] += sign * m[2]
+    A[b, r0 + 1, c0] += sign * m[3]
+    A[b, r0 + 1, c0 + 1] += sign * m[4]
+    A[b, r0 + 1, c0 + 2] += sign * m[5]
+    A[b, r0 + 2, c0] += sign * m[6]
+    A[b, r0 + 2, c0 + 1] += sign * m[7]
+    A[b, r0 + 2, c0 + 2] += sign * m[8]
 
 
 @kernel
@@ -481,54 +571,18 @@ def apply(t, P, I, tab, env, Rb, rb, vb, wb, cstate, factor, F, T, Aadd, out):
                 P, i, rho, s, dcds / P[i, PC.cds_full]
             )
             ma_now = ma
-            # same sums as with _axi_el/_skew per element, from tuples built once (row-major 3x3)
-            A11 = (
-                _axi_el(mn, ma, e, 0, 0),
-                _axi_el(mn, ma, e, 0, 1),
-                _axi_el(mn, ma, e, 0, 2),
-                _axi_el(mn, ma, e, 1, 0),
-                _axi_el(mn, ma, e, 1, 1),
-                _axi_el(mn, ma, e, 1, 2),
-                _axi_el(mn, ma, e, 2, 0),
-                _axi_el(mn, ma, e, 2, 1),
-                _axi_el(mn, ma, e, 2, 2),
-            )
-            A22 = (
-                _axi_el(ip, ir, e, 0, 0),
-                _axi_el(ip, ir, e, 0, 1),
-                _axi_el(ip, ir, e, 0, 2),
-                _axi_el(ip, ir, e, 1, 0),
-                _axi_el(ip, ir, e, 1, 1),
-                _axi_el(ip, ir, e, 1, 2),
-                _axi_el(ip, ir, e, 2, 0),
-                _axi_el(ip, ir, e, 2, 1),
-                _axi_el(ip, ir, e, 2, 2),
-            )
-            Sp = (
-                _skew(p, 0, 0),
-                _skew(p, 0, 1),
-                _skew(p, 0, 2),
-                _skew(p, 1, 0),
-                _skew(p, 1, 1),
-                _skew(p, 1, 2),
-                _skew(p, 2, 0),
-                _skew(p, 2, 1),
-                _skew(p, 2, 2),
-            )
-            for r in range(3):
-                for c in range(3):
-                    a11s = 0.0
-                    sa11 = 0.0
-                    sas = 0.0
-                    for kk in range(3):
-                        a11s += A11[3 * r + kk] * Sp[3 * kk + c]
-                        sa11 += Sp[3 * r + kk] * A11[3 * kk + c]
-                        for ll in range(3):
-                            sas += Sp[3 * r + kk] * A11[3 * kk + ll] * Sp[3 * ll + c]
-                    Aadd[b, r, c] += A11[3 * r + c]
-                    Aadd[b, r, 3 + c] -= a11s
-                    Aadd[b, 3 + r, c] += sa11
-                    Aadd[b, 3 + r, 3 + c] += A22[3 * r + c] - sas
+            # A11, A22 and [p x] as row-major 9-tuples with constant indices only: numba keeps them in
+            # registers (a loop indexing them by r, c went through the stack, 0.23 us of the PRPS RHS)
+            A11 = _axi33(mn, ma, e)
+            A22 = _axi33(ip, ir, e)
+            Sp = _skew33(p)
+            A11S = _mul33(A11, Sp)
+            SA11 = _mul33(Sp, A11)
+            SAS = _mul33(SA11, Sp)
+            _add33(Aadd, b, 0, 0, 1.0, A11)
+            _add33(Aadd, b, 0, 3, -1.0, A11S)
+            _add33(Aadd, b, 3, 0, 1.0, SA11)
+            _add33(Aadd, b, 3, 3, 1.0, _sub33(A22, SAS))
             # Everything of -d/dt(impulse) that -A_cm [a_cm; alpha] does not contain (docs/prps.md):
             # Q_F = w x P - A (w x V) + Adot V + A (w x (w x p) - wdot),  Q_M = w x H + Adot_r w + V x P.
             Pl = _axi(mn, ma, e, V)
@@ -568,11 +622,9 @@ def apply(t, P, I, tab, env, Rb, rb, vb, wb, cstate, factor, F, T, Aadd, out):
             R = Rb[b]
             d = _rot(R, P[i, PC.am_center], P[i, PC.am_center + 1], P[i, PC.am_center + 2])
             if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0:
-                for r in range(3):
-                    for c in range(3):
-                        sk = mi * _skew(d, r, c)
-                        Aadd[b, r, 3 + c] -= sk
-                        Aadd[b, 3 + r, c] += sk
+                Sd = _skew33(d)
+                _add33(Aadd, b, 0, 3, -mi, Sd)
+                _add33(Aadd, b, 3, 0, mi, Sd)
                 wd = _cross(w, d)
                 wwd = _cross(w, wd)
                 for kk in range(3):
@@ -662,14 +714,10 @@ def apply_mass(t, P, I, tab, env, rb, vb, cstate, m, Ib, mdot, Idot, vexch):
         intake = dmi > 0.0
         if intake:
             mdot[b] += dmi
-        for r in range(3):
-            for c in range(3):
-                par = -d[r] * d[c]
-                if r == c:
-                    par += dd
-                Ib[b, r, c] += _axi_el(itr, iax, e, r, c) + mi * par
-                if intake:
-                    Idot[b, r, c] += _axi_el(ditr, diax, e, r, c) + dmi * par
+        par = _parallel_axis33(d, dd)
+        _add33(Ib, b, 0, 0, 1.0, _axpy33(_axi33(itr, iax, e), mi, par))
+        if intake:
+            _add33(Idot, b, 0, 0, 1.0, _axpy33(_axi33(ditr, diax, e), dmi, par))
 
 
 @kernel(inline="always")
