@@ -82,6 +82,17 @@ E1, E3, E4, E5, E6, E7 = (
     22.0 / 525.0,
     -1.0 / 40.0,
 )
+
+#: DOPRI5's step-size controller (Hairer, Norsett and Wanner, Solving Ordinary Differential Equations I,
+#: 2nd ed., 1993, sec. II.4, "stabilized step size control", as in their code DOPRI5): the proportional-
+#: integral rule h_new = h / q, q = err^(1/5 - 0.75 beta) / err_old^beta / safety, q clamped to
+#: [1/10, 1/0.2], with their default beta = 0.04 and safety 0.9; after a rejection the next accepted
+#: step does not grow. Its memory (err_old, the rejection flag) lives in rows 14 and 15 of W, so a
+#: run cut into calls still gives the results of one uninterrupted call.
+PI_BETA = 0.04
+PI_EXPO = 0.2 - 0.75 * PI_BETA
+DP_WORK_ROWS = 16  # k1..k7, xs, xn, the dense output (5), the controller's memory (2)
+
 D1, D3, D4 = -12715105075.0 / 11282082432.0, 87487479700.0 / 32700410799.0, -10690763975.0 / 1880347072.0
 D5, D6, D7 = 701980252875.0 / 199316789632.0, -1453857185.0 / 822651844.0, 69997945.0 / 29380423.0
 
@@ -258,7 +269,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
 
     S.method 0 = DOPRI5 (adaptive; h is the first trial step), 1 = RK4 (fixed step h). Samples every
     S.dt_sample from t_sample into buf (rows of `write_row`); ev_active, g0, g1: the events.
-    W: work array (14, n). stats: int64 [steps, rejected, evaluations, rows written, event index] and
+    W: work array (work_rows(S.method, n), n). stats: int64 [steps, rejected, evaluations, rows written, event index] and
     optionally a sixth entry, the resume flag: when it is 1, the call continues the previous one
     (BUFFER_FULL or MAX_STEPS) with the same W, g0 and g1, so the first derivative and the event
     values are taken from there instead of being evaluated again. A run cut into calls (by the
@@ -273,9 +284,12 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
     xs, xn = W[7], W[8]
     rc = W[9:14]
     nrow = 0
-    ok, _fresh = _segment_start(M, D, t, x, k1, g0, stats)
+    ok, fresh = _segment_start(M, D, t, x, k1, g0, stats)
     if not ok:
         return SINGULAR, t, h, t_sample
+    if method == 0 and fresh:  # DOPRI5's controller memory: no previous error, no rejection
+        W[14, 0] = 1e-4
+        W[15, 0] = 0.0
     while True:
         status, t_sample = _segment_end(
             M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
@@ -381,8 +395,15 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
             else:
                 err = _error_norm(x, xn, k1, k3, k4, k5, k6, k7, hh, rtol, atol)
             if err <= 1.0:
-                fac = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err**-0.2))
-                h_new = min(hmax, hh * fac)
+                q = 0.1  # the largest growth, 10x (also for err = 0)
+                if err > 0.0:
+                    q = min(5.0, max(0.1, err**PI_EXPO / W[14, 0] ** PI_BETA / 0.9))
+                h_new = hh / q
+                if W[15, 0] != 0.0:  # the step after a rejection does not grow
+                    h_new = min(h_new, hh)
+                h_new = min(hmax, h_new)
+                W[14, 0] = max(err, 1e-4)
+                W[15, 0] = 0.0
                 for i in range(n):
                     rc[0, i] = x[i]
                     rc[1, i] = xn[i] - x[i]
@@ -393,7 +414,8 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
                     )
             else:
                 stats[1] += 1
-                h = hh * max(0.1, 0.9 * err**-0.2) if err < 1e9 else hh * 0.1
+                W[15, 0] = 1.0
+                h = hh / min(5.0, err**PI_EXPO / 0.9) if err < 1e9 else hh * 0.1
                 if h < hmin:
                     stats[3] = nrow
                     return STEP_TOO_SMALL if finite else NONFINITE, t, h, t_sample
@@ -470,7 +492,9 @@ RW_WORK_ROWS = 19  # rows of W before the Jacobian and its factorisation (see in
 
 def work_rows(method: int, n: int) -> int:
     """Rows of the float work array W (columns: the state size n) that a segment integrator needs."""
-    return RW_WORK_ROWS + 2 * n + 1 if method == 2 else 14
+    if method == 2:
+        return RW_WORK_ROWS + 2 * n + 1
+    return DP_WORK_ROWS if method == 0 else 14
 
 
 @kernel
