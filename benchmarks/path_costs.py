@@ -19,7 +19,7 @@ import argparse
 import time
 
 import numpy as np
-from scaling import forced_model
+from scaling import forced_model, repeat_count
 from scaling import rhs_loop as _loop  # the compiled loop of the scaling rows
 from scipy.optimize import nnls
 
@@ -62,7 +62,7 @@ def measure(reps, rounds):
         for _ in range(rounds):
             for path in ("dense", "recursive"):
                 m, M, D, x, xd, k = forced_model(_system(kind, n), path)
-                _loop(2, x, M, D, xd)
+                k = repeat_count(lambda j: _loop(j, x, M, D, xd), k)  # noqa: B023 (called at once)
                 best = float("inf")
                 for _r in range(reps):
                     t0 = time.perf_counter()

@@ -44,8 +44,23 @@ def rhs_inlined_loop(n, x, M, D, xd):
     return s
 
 
-def _best(fn, n, reps):
+MIN_REPEAT_S = 2e-3  # a repeat of the compiled loop lasts at least this long [s]
+
+
+def repeat_count(fn, n):
+    """The evaluations per repeat for the loop fn(k): n, raised until one repeat lasts MIN_REPEAT_S.
+    Each repeat enters the compiled loop from Python once (numba's dispatch of the Model and Data
+    tuples, about 15 us): with a few evaluations per repeat that entry, not the right-hand side,
+    would be timed (a 54-speed cluster read 11.6 us per evaluation at 6 per repeat, 9.5 us at 200)."""
     fn(2)
+    t0 = time.perf_counter()
+    fn(n)
+    dt = time.perf_counter() - t0
+    return n if dt >= MIN_REPEAT_S else int(n * MIN_REPEAT_S / max(dt, 1e-9)) + 1
+
+
+def _best(fn, n, reps):
+    n = repeat_count(fn, n)
     b = float("inf")
     for _ in range(reps):
         t0 = time.perf_counter()

@@ -16,18 +16,18 @@ PATHS = {"dense": PATH_DENSE, "recursive": PATH_RECURSIVE}
 # Cost model of the right-hand side on each path [ns]: a non-negative least-squares fit (relative
 # residuals) to the minimum RHS times, each path forced, of revolute chains of 3-100 links, ball
 # chains of 3-50, rigid clusters of 1-8 canopies and the rigid 12-DoF chain, on a shared 2-core
-# machine (`python benchmarks/path_costs.py`, 2026-12-22). dense = constant + per link + per
+# machine (`python benchmarks/path_costs.py`, 2026-12-22, after the factorisation began to update
+# two rows per walk and with repeats of at least 2 ms). dense = constant + per link + per
 # multiply-add of the factorisation (sum over speeds of depth (depth - 1) / 2, nu^3 / 6 on a chain);
 # recursive = constant + per link + per speed. Only which estimate is smaller matters: it decides
-# the path, and it picked the faster one at every size of that fit. (That fit ran with a rigid-body
-# form of the assembly that was then withdrawn; runs after it, on noisy cores, put the crossovers
-# at revolute 15-20 and ball 5-8 and the rigid clusters within 2-7 % of either path.)
-DENSE_CONST = 299.1
-DENSE_PER_LINK = 184.5
-DENSE_PER_FACTOR = 1.93
-RECURSIVE_CONST = 262.4
-RECURSIVE_PER_LINK = 162.2
-RECURSIVE_PER_SPEED = 98.4
+# the path. In that fit it picked the slower one four times, each near a crossover: revolute chains
+# of 8 and 10 (by 8 and 4 %), the ball chain of 5 (12 %) and the cluster of 4 (4 %).
+DENSE_CONST = 425.2
+DENSE_PER_LINK = 223.9
+DENSE_PER_FACTOR = 1.27
+RECURSIVE_CONST = 432.3
+RECURSIVE_PER_LINK = 159.8
+RECURSIVE_PER_SPEED = 72.8
 
 
 def choose_path(setting: str, sup_ptr, link_nu, nu: int) -> int:
