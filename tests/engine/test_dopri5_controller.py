@@ -3,7 +3,7 @@ implementation of Hairer, Norsett and Wanner's stabilized (PI) controller (Solvi
 Differential Equations I, 2nd ed., sec. II.4, and their code DOPRI5: beta = 0.04, safety 0.9,
 growth at most 10x, shrink at most 5x, no growth right after a rejection), written here in plain
 Python on the analytic right-hand side of a damped oscillator; and a run cut into many calls
-keeps the controller's memory, so its results equal those of one call."""
+keeps the controller's memory, so its results equal those of one call (for ROS34PW2 too)."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import math
 import os
 
 import numpy as np
+import pytest
 
 import kanemb
 import kanemb as kb
@@ -100,8 +101,11 @@ def test_steps_follow_the_stabilized_controller():
     assert rejections > 0  # the rejection branch and the step after it are exercised
 
 
-def test_slicing_the_dopri5_loop_does_not_change_the_results(monkeypatch):
-    model = kanemb.load_model(DROP, ["solver.rtol=1e-6", "solver.atol=1e-6"])
+@pytest.mark.parametrize("method,tol", [("dopri5", "1e-6"), ("ros34pw2", "1e-5")])
+def test_slicing_the_integrator_loop_does_not_change_the_results(monkeypatch, method, tol):
+    """The PRPS drop cut into many calls (20 steps each, a small sample buffer) equals one call: the
+    controller's memory (DOPRI5) and the Jacobian bookkeeping (ROS34PW2) live in the work array."""
+    model = kanemb.load_model(DROP, [f"solver.method={method}", f"solver.rtol={tol}", f"solver.atol={tol}"])
     ref = model.simulate(t_end=20.0)
     monkeypatch.setattr(runmod, "SLICE_SECONDS", 1e-9)  # 20 steps per call
     monkeypatch.setattr(runmod, "BUFFER_BYTES", 64 * 8 * 400)

@@ -6,8 +6,8 @@ unstable); a nonlinear stiff elastic pendulum against scipy's Radau (an independ
 tight tolerance (order 3 at fixed steps with a Jacobian reused over many steps, convergence in the
 tolerance); the closed-form checks of tests/engine/test_conservation.py (pendulum period,
 torque-free precession, energy and momentum conservation, event location on the dense output) run
-with this method; the 12-DoF PRPS drop against dopri5 at tight tolerance; a run cut into many calls
-gives results identical to one call.
+with this method; the 12-DoF PRPS drop against dopri5 at tight tolerance. (A run cut into many calls
+gives results identical to one call: tests/engine/test_dopri5_controller.py, for both methods.)
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ import pytest
 
 import kanemb
 import kanemb as kb
-from kanemb.simulate import run as runmod
 from kanemb.simulate.jacobian import fd_jacobian, lu_factor, lu_solve
 
 HERE = os.path.dirname(__file__)
@@ -267,22 +266,6 @@ def test_prps_drop_agrees_with_dopri5_at_tight_tolerance():
     assert got["descent_rate_100m"] == pytest.approx(ref["descent_rate_100m"], rel=2e-4)
     assert np.abs(got["landing"] - ref["landing"]).max() < 0.01  # m, after a 218 s descent
     assert got["t_ground"] == pytest.approx(ref["t_ground"], abs=1e-3)
-
-
-def test_slicing_the_rosenbrock_loop_does_not_change_the_results(monkeypatch):
-    model = kanemb.load_model(DROP, ["solver.method=ros34pw2", "solver.rtol=1e-5", "solver.atol=1e-5"])
-    ref = model.simulate(t_end=20.0)
-    monkeypatch.setattr(runmod, "SLICE_SECONDS", 1e-9)  # 20 steps per call
-    monkeypatch.setattr(runmod, "BUFFER_BYTES", 64 * 8 * 400)
-    cut = model.simulate(t_end=20.0)
-    assert cut.solver_stats["segments"] > 3 * ref.solver_stats["segments"]
-    assert cut.solver_stats == {
-        **ref.solver_stats,
-        "segments": cut.solver_stats["segments"],
-        "wall_time": cut.solver_stats["wall_time"],
-    }
-    for c in ref.channels():
-        np.testing.assert_array_equal(cut.channel(c)[0], ref.channel(c)[0], err_msg=c)
 
 
 # ------------------------------------------------------------------------ the Jacobian helpers
