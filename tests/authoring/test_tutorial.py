@@ -4,7 +4,8 @@ tutorial shows.
 The tutorial's console blocks hold ``$ command`` lines, each followed by the output it shows (stdout
 and stderr as a terminal shows them: a line rewritten with carriage returns shows its last state). A
 line ``...`` stands for omitted lines. Shown lines must appear in order; the words must match exactly and
-the numbers to a relative 1e-4, except on lines with wall-clock figures (``wall``, ``runs/s``,
+the numbers to a relative 1e-4 (the spaces between them, which align a table's columns, are not
+compared), except on lines with wall-clock figures (``wall``, ``runs/s``,
 ``created``), where only the words are compared.
 
 After a change of the library's coefficients, refresh the numbers shown with
@@ -54,7 +55,8 @@ def terminal_lines(raw: str) -> list[str]:
 
 
 def skeleton(line: str) -> str:
-    return NUM.sub("#", line).strip()
+    # Runs of spaces are one: a table's columns shift when a number gains or loses a digit.
+    return re.sub(r"\s+", " ", NUM.sub("#", line)).strip()
 
 
 def same(expected: str, actual: str) -> bool:
@@ -199,6 +201,9 @@ def test_matcher_is_strict():
     assert match(["events (2)", "x"], actual)[1] is not None  # order matters
     assert match(["x", "events (2)"], actual)[1] is not None  # the first line is anchored without '...'
     assert same("in 2.8 s, 1.05 runs/s", "in 9.1 s, 0.3 runs/s") and not same("t = 2 s", "t = 3 s")
+    # column alignment is not a word: a number one digit shorter shifts the columns after it
+    assert same("  force      6528.59 N   at t = 0.85 s", "  force       6528.6 N   at t = 0.85 s")
+    assert not same("  force  6528.59 N", "  force  6528.59 kN") and not same("force 1 N", "forces 1 N")
 
 
 if __name__ == "__main__":  # pragma: no cover
