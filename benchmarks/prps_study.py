@@ -103,11 +103,10 @@ def _dopri5_stable_h(lam):
     return math.inf
 
 
-def steady_descent_modes(res):
-    """Eigenvalues of the linearised drop model in steady descent (t = 50 s), with the parachute's
-    line-stretch values of that run, and dopri5's stability limit along the fastest stable mode."""
+def steady_descent_state(res, t_s=50.0):
+    """(model, t [s], x): the drop model with the parachute's line-stretch values of the run `res`
+    (so that it holds the filled canopy of that run) and the recorded state of `res` at t_s."""
     import kanemb
-    from kanemb.simulate.jacobian import fd_jacobian
 
     ev = {name: t for t, name, _ in res.events}
     k_ls = int(np.searchsorted(res.time, ev["line_stretch"]))
@@ -116,7 +115,7 @@ def steady_descent_modes(res):
         os.path.join(ROOT, "models", "prps", "flat_circular_drop.yaml"),
         [f"forces.main.t_line_stretch={ev['line_stretch']!r}", f"forces.main.v_line_stretch={v_ls!r}"],
     )
-    k = int(np.searchsorted(res.time, 50.0))
+    k = int(np.searchsorted(res.time, t_s))
     x = np.zeros(m.nq + m.nu)
     for jn in m.joint_names:
         j = res.joint(jn)
@@ -124,16 +123,25 @@ def steady_descent_modes(res):
             x[m.q_slice(jn)] = j.q[k]
         if j.u is not None and j.u.size:
             x[m.u_slice(jn)] = j.u[k]
+    return m, float(res.time[k]), x
+
+
+def steady_descent_modes(res):
+    """Eigenvalues of the linearised drop model in steady descent (t = 50 s), with the parachute's
+    line-stretch values of that run, and dopri5's stability limit along the fastest stable mode."""
+    from kanemb.simulate.jacobian import fd_jacobian
+
+    m, t, x = steady_descent_state(res, 50.0)
     M, D = m.arrays, m.make_data()
     n = x.shape[0]
-    f0 = np.array(m.xdot(float(res.time[k]), x, D))
+    f0 = np.array(m.xdot(t, x, D))
     J = np.zeros((n, n))
-    fd_jacobian(M, D, float(res.time[k]), x, f0, J, np.zeros(n), np.zeros(n))
+    fd_jacobian(M, D, t, x, f0, J, np.zeros(n), np.zeros(n))
     lam = np.linalg.eigvals(J)
     lam = lam[np.argsort(-np.abs(lam))]
     fast = lam[0]
     return {
-        "t_s": float(res.time[k]),
+        "t_s": t,
         "largest_eigenvalues": [[float(z.real), float(z.imag)] for z in lam[:8]],
         "fastest_rad_s": float(abs(fast)),
         "fastest_damping_ratio": float(-fast.real / abs(fast)),
