@@ -3,7 +3,7 @@
 `pip install -e .` builds through `build_editable`; after setuptools has built the editable wheel,
 the warm-up (`python -m kanemb.warmup`) runs from the source tree and compiles every kernel entry
 point into numba's in-tree cache (`kanemb/**/__pycache__`), which the installed package then reads:
-the first `kanemb run` loads compiled kernels instead of compiling them for about a minute.
+the first `kanemb run` loads compiled kernels instead of compiling them for minutes.
 
 The warm-up runs in pip's isolated build environment, so the runtime dependencies that a run
 imports (numba among them, read from `[project] dependencies` of pyproject.toml, less
@@ -129,7 +129,7 @@ def warm_up() -> bool:
     env = dict(os.environ)
     env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     print(
-        f"kanemb: compiling the numba kernels into the cache, once (about a minute; {SWITCH}=0 skips it)",
+        f"kanemb: compiling the numba kernels into the cache, once (about 3 minutes on 2 cores; {SWITCH}=0 skips it)",
         file=sys.stderr,
         flush=True,
     )

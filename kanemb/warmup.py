@@ -1,8 +1,8 @@
 """Compile every kernel a run reaches into numba's on-disk cache, ahead of the first run.
 
-A cold numba cache costs the first `kanemb run` about a minute of compilation on two cores. An
+A cold numba cache costs the first `kanemb run` minutes of compilation (about four on two cores). An
 editable install (`pip install -e .`) runs this warm-up from the in-tree build backend
-(`_build_backend/kanemb_build.py`), so that minute is spent once, at install time, and the first run
+(`_build_backend/kanemb_build.py`), so that time is spent once, at install time, and the first run
 loads the compiled kernels from the cache. `python -m kanemb.warmup` does the same by hand (after a
 plain `pip install .`, or to fill the cache a `NUMBA_CACHE_DIR` points at).
 
@@ -13,6 +13,10 @@ under `models/` with the default method (their events: a canopy released as a fr
 (its stop event); the other compiled methods run a short simulated time; the scipy methods share
 their kernels, so one of them is run. A kernel whose signature is already cached is loaded, not
 compiled again, so a second warm-up takes seconds. A run that fails does not stop the others.
+With two or more cores the default method's run of the first starter (the integrator that inlines
+the whole right-hand side, the largest compile) is compiled in a second process while this one
+compiles the others (`Model.xdot`, the other methods), then loaded here from the cache: on two
+cores the warm-up takes about 60 % of its time in one process.
 Entry points of the analyses only (`Model.mass_matrix` for `kanemb linearize`, the Python-load path
 of `python_force` models) are left to their first use: they would add about 25 s to every install.
 
@@ -23,7 +27,9 @@ True
 from __future__ import annotations
 
 import glob
+import importlib
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -74,24 +80,83 @@ def kernel_signatures() -> set[tuple[str, str]]:
     return found
 
 
-def warm_up(t_end: float = T_END, log=None) -> dict:
-    """Run the warm-up (see the module docstring); returns {run label: wall seconds}.
-    log(text): called with one line per run (None: quiet)."""
+def import_kernel_modules() -> None:
+    """Import every kanemb module that defines kernels: each stamps its cache directory with the
+    kernel sources' digest (dropping stale files) as it is imported, so a second process started
+    afterwards finds the stamps current and never drops what this one has cached since."""
+    from kanemb.kernels.jit import kernel_source_files
+
+    package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    for path in kernel_source_files():
+        name = os.path.relpath(path, package)[: -len(".py")].replace(os.sep, ".")
+        importlib.import_module(name.removesuffix(".__init__"))
+
+
+def _plan(d: str, t_end: float) -> list:
+    """[(label, what it compiles, callable, args)] of the warm-up, in order (see the module
+    docstring); the starter model files are written under d. What a step compiles: "xdot", the
+    integrator kernel's name of a compiled method (`kanemb.simulate.integrators.segment_kernel`), or
+    "scipy"."""
     import numpy as np
 
     import kanemb
     from kanemb.description.errors import ModelError
     from kanemb.description.system import SOLVER_TABLE
     from kanemb.modelfile.starter import new
+    from kanemb.simulate.integrators import METHOD_CODES, segment_kernel
 
     methods = solver_methods()
     default = SOLVER_TABLE.get("method").default
     compiled = [m for m in methods if not m.startswith("scipy-")]
     scipy_methods = [m for m in methods if m.startswith("scipy-")]
+
+    def run(model, out, t, method):
+        model.simulate(t_end=t, output=out, method=method).close()
+
+    def compiles(method):
+        if method not in METHOD_CODES:
+            return "scipy"
+        return segment_kernel(METHOD_CODES[method]).py_func.__qualname__
+
+    steps = []
+    for kind in starter_kinds():
+        model = kanemb.load_model(new(kind, os.path.join(d, kind))[0])
+        steps.append((f"{kind}: xdot", "xdot", model.xdot, (0.0, np.array(model.x0, dtype=float))))
+        for method in compiled + scipy_methods[:1]:
+            out = os.path.join(d, f"{kind}-{method}.h5")
+            # the default method runs the whole model (its stop events, the last sample)
+            t = None if method == default else t_end
+            steps.append((f"{kind}: {method}", compiles(method), run, (model, out, t, method)))
+    for i, path in enumerate(shipped_models()):
+        try:
+            model = kanemb.load_model(path)
+        except ModelError:  # a sub-model (a canopy and riser to include) does not run alone
+            continue
+        label = os.path.relpath(path, os.path.dirname(os.path.dirname(os.path.dirname(path))))
+        out = os.path.join(d, f"shipped-{i}.h5")
+        steps.append((f"{label}: {default}", compiles(default), run, (model, out, None, default)))
+    return steps
+
+
+def _ahead(steps):
+    """(label, what it compiles) of the step a second process runs ahead: the first starter's run
+    with the default method, whose integrator inlines the whole right-hand side; or None."""
+    from kanemb.description.system import SOLVER_TABLE
+
+    first = f"{starter_kinds()[0]}: {SOLVER_TABLE.get('method').default}"
+    return next(((label, what) for label, what, _fn, _args in steps if label == first), None)
+
+
+def warm_up(t_end: float = T_END, log=None, jobs: int | None = None, only: str | None = None) -> dict:
+    """Run the warm-up (see the module docstring); returns {run label: wall seconds}.
+    log(text): called with one line per run (None: quiet). jobs: processes (None: 2 when the machine
+    has two cores or more, else 1). only: run just the step of this label (the second process)."""
+    if jobs is None:
+        jobs = 2 if (os.cpu_count() or 1) >= 2 else 1
     times = {}
     failed = []
 
-    def step(label, fn, *args):
+    def step(label, fn, args, note=""):
         t0 = time.perf_counter()
         try:
             fn(*args)
@@ -102,41 +167,64 @@ def warm_up(t_end: float = T_END, log=None) -> dict:
             return
         times[label] = time.perf_counter() - t0
         if log is not None:
-            log(f"{label:28s} {times[label]:6.1f} s")
-
-    def run(model, out, t, method):
-        model.simulate(t_end=t, output=out, method=method).close()
+            log(f"{label:28s} {times[label]:6.1f} s{note}")
 
     with tempfile.TemporaryDirectory(prefix="kanemb-warmup-") as d:
-        for kind in starter_kinds():
-            model = kanemb.load_model(new(kind, os.path.join(d, kind))[0])
-            x = np.array(model.x0, dtype=float)
-            step(f"{kind}: xdot", model.xdot, 0.0, x)
-            for method in compiled + scipy_methods[:1]:
-                out = os.path.join(d, f"{kind}-{method}.h5")
-                # the default method runs the whole model (its stop events, the last sample)
-                t = None if method == default else t_end
-                step(f"{kind}: {method}", run, model, out, t, method)
-        for i, path in enumerate(shipped_models()):
+        steps = _plan(d, t_end)
+        if only is not None:
+            steps = [s for s in steps if s[0] == only]
+            if not steps:
+                raise LookupError(f"no warm-up step {only!r}")
+        ahead = _ahead(steps) if jobs > 1 and only is None else None
+        second = None
+        if ahead is not None:
+            import_kernel_modules()  # before the second process starts (see import_kernel_modules)
+            cmd = [
+                sys.executable,
+                "-m",
+                "kanemb.warmup",
+                "--quiet",
+                "--only",
+                ahead[0],
+                "--t-end",
+                repr(t_end),
+            ]
             try:
-                model = kanemb.load_model(path)
-            except ModelError:  # a sub-model (a canopy and riser to include) does not run alone
-                continue
-            label = os.path.relpath(path, os.path.dirname(os.path.dirname(os.path.dirname(path))))
-            step(f"{label}: {default}", run, model, os.path.join(d, f"shipped-{i}.h5"), None, default)
+                second = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            except OSError:  # no second process: this one compiles everything
+                ahead = None
+        if ahead is None:
+            for label, _what, fn, args in steps:
+                step(label, fn, args)
+        else:
+            # first what compiles other kernels than the second process's step; then, once that
+            # process has cached its integrator, the steps that load it (its own step loads it here)
+            for label, what, fn, args in steps:
+                if what != ahead[1]:
+                    step(label, fn, args)
+            second.wait()
+            for label, what, fn, args in steps:
+                if what == ahead[1]:
+                    step(label, fn, args, " (compiled in a second process)" if label == ahead[0] else "")
     if failed:
         raise RuntimeError("; ".join(failed))
     return times
 
 
 def main(argv=None) -> int:
-    """`python -m kanemb.warmup [--quiet]`: fill numba's cache; exit 0, or 1 with the reason."""
-    argv = sys.argv[1:] if argv is None else argv
-    quiet = "--quiet" in argv
-    log = None if quiet else (lambda s: print(f"kanemb warm-up: {s}", file=sys.stderr, flush=True))
+    """`python -m kanemb.warmup [--quiet] [--jobs N]`: fill numba's cache; exit 0, or 1 with the reason."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m kanemb.warmup", description="Fill numba's cache.")
+    ap.add_argument("--quiet", action="store_true", help="no line per run")
+    ap.add_argument("--jobs", type=int, default=None, help="processes (default: 2 on two cores or more)")
+    ap.add_argument("--only", default=None, help="run only the step of this label")
+    ap.add_argument("--t-end", type=float, default=T_END, help="simulated time of the short runs [s]")
+    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    log = None if args.quiet else (lambda s: print(f"kanemb warm-up: {s}", file=sys.stderr, flush=True))
     t0 = time.perf_counter()
     try:
-        warm_up(log=log)
+        warm_up(t_end=args.t_end, log=log, jobs=args.jobs, only=args.only)
     except Exception as e:  # noqa: BLE001 - a warm-up failure only means the first run compiles
         print(
             f"kanemb warm-up failed ({type(e).__name__}: {e}); the first run compiles instead",

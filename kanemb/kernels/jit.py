@@ -63,11 +63,9 @@ def kernel_sources_digest() -> str:
     right-hand side is generated from them), this one included, and over the modules of the families
     added through KANEMB_FORCE_FAMILIES."""
     h = hashlib.sha256()
-    for path in sorted(glob.glob(os.path.join(_PACKAGE, "**", "*.py"), recursive=True)):
+    for path in kernel_source_files():
         with open(path, "rb") as f:
-            text = f.read()
-        if any(m in text for m in _MARKERS) or path == os.path.abspath(__file__):
-            h.update(os.path.relpath(path, _PACKAGE).encode() + b"\0" + text + b"\0")
+            h.update(os.path.relpath(path, _PACKAGE).encode() + b"\0" + f.read() + b"\0")
     for spec in os.environ.get("KANEMB_FORCE_FAMILIES", "").split(","):
         origin = _module_file(spec.partition(":")[0].strip())
         if origin:
@@ -77,6 +75,22 @@ def kernel_sources_digest() -> str:
 
 
 _MARKERS = (b"kanemb.kernels.jit import kernel", b"kanemb.forces.family import")
+
+
+def kernel_source_files() -> list[str]:
+    """The kanemb source files that define kernels or force-family records, this one included
+    (sorted paths): what `kernel_sources_digest` covers.
+
+    >>> any(p.endswith(os.path.join("kernels", "rhs.py")) for p in kernel_source_files())
+    True
+    """
+    out = []
+    for path in sorted(glob.glob(os.path.join(_PACKAGE, "**", "*.py"), recursive=True)):
+        with open(path, "rb") as f:
+            text = f.read()
+        if any(m in text for m in _MARKERS) or path == os.path.abspath(__file__):
+            out.append(path)
+    return out
 
 
 def _module_file(name: str):

@@ -655,3 +655,13 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
             return EVENT, t_stop, h_new, t_sample
         t = t_new
         h = h_new
+
+
+def segment_kernel(method: int):
+    """The compiled integrator of a method code (METHOD_CODES): dopri5 and rk4 share
+    `integrate_segment`, ros34pw2 has `integrate_segment_rosw`.
+
+    >>> segment_kernel(METHOD_CODES["rk4"]) is segment_kernel(METHOD_CODES["dopri5"])
+    True
+    """
+    return integrate_segment_rosw if method == METHOD_CODES["ros34pw2"] else integrate_segment

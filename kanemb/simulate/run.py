@@ -413,8 +413,7 @@ def simulate(
 
                 code, t, h, t_sample = scipy_segment(model, D, solver, settings["method"], *common)
             else:
-                segment = I.integrate_segment_rosw if method == 2 else I.integrate_segment
-                code, t, h, t_sample = segment(M, D, solver, *common)
+                code, t, h, t_sample = I.segment_kernel(method)(M, D, solver, *common)
             dt_call = _time.perf_counter() - c0
             if st[0] > 0 and not use_scipy:
                 per = dt_call / float(st[0])

@@ -237,6 +237,52 @@ def test_a_failing_warm_up_run_does_not_stop_the_others(monkeypatch):
     assert any(s.startswith("drop: xdot") for s in lines), lines
 
 
+def test_warm_up_compiles_the_largest_run_in_a_second_process(monkeypatch):
+    """With two jobs, the first starter's run with the default method is compiled by one second
+    process (`--only` that label) while this one runs the steps that compile other kernels; then it
+    and the steps that share its integrator run here (loading its kernels into this process); with
+    one job no process is started."""
+    import kanemb.warmup as w
+
+    started = []
+
+    class Second:
+        def __init__(self, cmd, **kw):
+            started.append(cmd)
+
+        def wait(self):
+            return 0
+
+    monkeypatch.setattr(w.subprocess, "Popen", Second)
+    monkeypatch.setattr(w, "starter_kinds", lambda: ("drop",))
+    monkeypatch.setattr(w, "solver_methods", lambda: ("dopri5", "rk4"))
+    monkeypatch.setattr(w, "shipped_models", lambda: [])
+    lines = []
+    times = w.warm_up(t_end=0.05, log=lines.append, jobs=2)
+    assert len(started) == 1
+    cmd = started[0]
+    assert (
+        cmd[:3] == [sys.executable, "-m", "kanemb.warmup"] and cmd[cmd.index("--only") + 1] == "drop: dopri5"
+    )
+    assert set(times) == {"drop: xdot", "drop: dopri5", "drop: rk4"}
+    # rk4 shares dopri5's integrator: it runs after the second process, as dopri5 does here
+    assert [ln.split()[1] for ln in lines] == ["xdot", "dopri5", "rk4"], lines
+    assert lines[1].endswith("(compiled in a second process)")
+    started.clear()
+    assert set(w.warm_up(t_end=0.05, jobs=1)) == set(times) and started == []
+
+
+def test_warm_up_of_an_unknown_step_says_so():
+    proc = subprocess.run(
+        [sys.executable, "-m", "kanemb.warmup", "--quiet", "--only", "drop: no-such-method"],
+        capture_output=True,
+        text=True,
+        env=_env(),
+    )
+    assert proc.returncode == 1
+    assert "no warm-up step 'drop: no-such-method'" in proc.stderr
+
+
 def test_run_start_up_leaves_out_the_other_commands_heavy_options():
     """`kanemb run` does not import the viewer (viser) or the study and fit packages to build its
     parser; every command keeps its own options when it is the one run."""
