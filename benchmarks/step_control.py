@@ -41,20 +41,25 @@ MAX_STEP = 0.05
 SEGMENT_S = 10.0
 STARTS_S = (50.0, 120.0)
 
-# Dormand-Prince 5(4): c, a (rows), b (= the last row of a: FSAL), e = b - b^ (the error weights).
-DOPRI5 = {
-    "c": (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0),
-    "a": (
-        (),
-        (1 / 5,),
-        (3 / 40, 9 / 40),
-        (44 / 45, -56 / 15, 32 / 9),
-        (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
-        (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
-        (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84),
-    ),
-    "e": (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40),
-}
+
+def _dopri5():
+    """kanemb's dopri5 pair, from the constants its integrator is compiled with: c, a (rows; the
+    last is b, FSAL) and e = b - b^ (the error weights)."""
+    from kanemb.simulate import integrators as I
+
+    return {
+        "c": (0.0, I.C2, I.C3, I.C4, I.C5, 1.0, 1.0),
+        "a": (
+            (),
+            (I.A21,),
+            (I.A31, I.A32),
+            (I.A41, I.A42, I.A43),
+            (I.A51, I.A52, I.A53, I.A54),
+            (I.A61, I.A62, I.A63, I.A64, I.A65),
+            (I.A71, 0.0, I.A73, I.A74, I.A75, I.A76),
+        ),
+        "e": (I.E1, 0.0, I.E3, I.E4, I.E5, I.E6, I.E7),
+    }
 
 
 def _tsitouras():
@@ -91,6 +96,7 @@ def _tsitouras():
     return {"c": c, "a": tuple(a), "e": e}
 
 
+DOPRI5 = _dopri5()
 TSIT5 = _tsitouras()
 PAIRS = {"dopri5": DOPRI5, "tsit5": TSIT5}
 
