@@ -16,7 +16,7 @@ compiled again, so a second warm-up takes seconds. A run that fails does not sto
 With two or more cores the default method's run of the first starter (the integrator that inlines
 the whole right-hand side, the largest compile) is compiled in a second process while this one
 compiles the others (`Model.xdot`, the other methods), then loaded here from the cache: on two
-cores the warm-up takes about 60 % of its time in one process.
+cores the warm-up takes about two thirds of its time in one process.
 Entry points of the analyses only (`Model.mass_matrix` for `kanemb linearize`, the Python-load path
 of `python_force` models) are left to their first use: they would add about 25 s to every install.
 
@@ -84,10 +84,10 @@ def import_kernel_modules() -> None:
     """Import every kanemb module that defines kernels: each stamps its cache directory with the
     kernel sources' digest (dropping stale files) as it is imported, so a second process started
     afterwards finds the stamps current and never drops what this one has cached since."""
-    from kanemb.kernels.jit import kernel_source_files
+    from kanemb.kernels import jit  # (as a module: this file defines no kernels, see jit._MARKERS)
 
     package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    for path in kernel_source_files():
+    for path in jit.kernel_source_files():
         name = os.path.relpath(path, package)[: -len(".py")].replace(os.sep, ".")
         importlib.import_module(name.removesuffix(".__init__"))
 

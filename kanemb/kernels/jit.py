@@ -83,6 +83,8 @@ def kernel_source_files() -> list[str]:
 
     >>> any(p.endswith(os.path.join("kernels", "rhs.py")) for p in kernel_source_files())
     True
+    >>> any(p.endswith("warmup.py") for p in kernel_source_files())  # imports jit, defines no kernel
+    False
     """
     out = []
     for path in sorted(glob.glob(os.path.join(_PACKAGE, "**", "*.py"), recursive=True)):
