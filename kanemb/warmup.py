@@ -26,6 +26,7 @@ True
 
 from __future__ import annotations
 
+import argparse
 import glob
 import importlib
 import os
@@ -199,10 +200,14 @@ def warm_up(t_end: float = T_END, log=None, jobs: int | None = None, only: str |
         else:
             # first what compiles other kernels than the second process's step; then, once that
             # process has cached its integrator, the steps that load it (its own step loads it here)
-            for label, what, fn, args in steps:
-                if what != ahead[1]:
-                    step(label, fn, args)
-            second.wait()
+            try:
+                for label, what, fn, args in steps:
+                    if what != ahead[1]:
+                        step(label, fn, args)
+            finally:  # an interrupt here must not leave the second process compiling on its own
+                if sys.exc_info()[0] is not None:
+                    second.kill()
+                second.wait()
             for label, what, fn, args in steps:
                 if what == ahead[1]:
                     step(label, fn, args, " (compiled in a second process)" if label == ahead[0] else "")
@@ -213,8 +218,6 @@ def warm_up(t_end: float = T_END, log=None, jobs: int | None = None, only: str |
 
 def main(argv=None) -> int:
     """`python -m kanemb.warmup [--quiet] [--jobs N]`: fill numba's cache; exit 0, or 1 with the reason."""
-    import argparse
-
     ap = argparse.ArgumentParser(prog="python -m kanemb.warmup", description="Fill numba's cache.")
     ap.add_argument("--quiet", action="store_true", help="no line per run")
     ap.add_argument("--jobs", type=int, default=None, help="processes (default: 2 on two cores or more)")

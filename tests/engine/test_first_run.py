@@ -272,6 +272,37 @@ def test_warm_up_compiles_the_largest_run_in_a_second_process(monkeypatch):
     assert set(w.warm_up(t_end=0.05, jobs=1)) == set(times) and started == []
 
 
+def test_an_interrupted_warm_up_stops_its_second_process(monkeypatch):
+    import kanemb.warmup as w
+
+    events = []
+
+    class Second:
+        def __init__(self, cmd, **kw):
+            events.append("started")
+
+        def kill(self):
+            events.append("killed")
+
+        def wait(self):
+            events.append("waited")
+
+    def interrupt():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(w.subprocess, "Popen", Second)
+    monkeypatch.setattr(w, "starter_kinds", lambda: ("drop",))
+    monkeypatch.setattr(w, "import_kernel_modules", lambda: None)
+    monkeypatch.setattr(
+        w,
+        "_plan",
+        lambda d, t_end: [("drop: xdot", "xdot", interrupt, ()), ("drop: dopri5", "seg", print, ())],
+    )
+    with pytest.raises(KeyboardInterrupt):
+        w.warm_up(jobs=2)
+    assert events == ["started", "killed", "waited"]
+
+
 def test_warm_up_of_an_unknown_step_says_so():
     proc = subprocess.run(
         [sys.executable, "-m", "kanemb.warmup", "--quiet", "--only", "drop: no-such-method"],
