@@ -4,6 +4,7 @@ slow steps, signals, long runs, killed studies."""
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -34,6 +35,19 @@ def _wait_for(pred, timeout=60.0, step=0.1):
             return True
         time.sleep(step)
     return False
+
+
+def _progress_shown(proc, timeout=60.0):
+    """True once proc (a `kanemb run` without --quiet) has printed its progress line on stderr."""
+    seen, t0 = b"", time.monotonic()
+    while b"] t = " not in seen and time.monotonic() - t0 < timeout:
+        ready, _, _ = select.select([proc.stderr], [], [], 0.5)
+        if ready:
+            chunk = os.read(proc.stderr.fileno(), 4096)
+            if not chunk:
+                break
+            seen += chunk
+    return b"] t = " in seen
 
 
 def _readable_rows(path):
@@ -176,7 +190,7 @@ def test_a_second_writer_is_refused_while_the_first_runs(drop, tmp_path):
     out = tmp_path / "o.h5"
     # steps small enough that the first run is still writing when the second starts (it is stopped
     # below): with 1e-5 s the drop could finish first, in a few seconds, on a fast core
-    first = popen_kanemb("run", drop, "-o", out, "--set", "solver.max_step=1e-7", "--quiet")
+    first = popen_kanemb("run", drop, "-o", out, "--set", "solver.max_step=1e-7")
     try:
         assert _wait_for(lambda: os.path.exists(str(out) + ".lock") and recmod._Lock.held(str(out)))
         r = cli("run", drop, "-o", out, "--overwrite", "--quiet")
@@ -184,6 +198,9 @@ def test_a_second_writer_is_refused_while_the_first_runs(drop, tmp_path):
         # the API refuses too, and a plain Recorder as well
         with pytest.raises(OutputPathError, match="another process is writing it"):
             Recorder(out, {})
+        # stopped only once it has recorded rows: its progress line follows each recorded call (the
+        # lock is taken before the integrator starts, and the refusals above can take less time)
+        assert _progress_shown(first), "the first run printed no progress line"
     finally:
         first.send_signal(signal.SIGTERM)
         first.wait(60)
