@@ -196,6 +196,27 @@ def readouts_html(results_list: Sequence[sc.Results], t: float) -> str:
     )
 
 
+def configure_world(server: viser.ViserServer) -> None:
+    """Settings of a server's whole scene, made once per server before any
+    :class:`PlaybackScene`: +z up (the world frame of the results), viser's
+    key/fill lights without shadows, no environment map.
+
+    Once, not per scene: setting the up direction re-sends the root node's
+    orientation, and the browser answers any change of it by snapping its
+    camera back to the server's initial camera (viser's client re-applies
+    ``initial_camera`` whenever the root's orientation changes). A reload in
+    place that set it again would throw away the user's view.
+    """
+    s = server.scene
+    # The default HDRI environment map stalls software-rendered pages
+    # (headless Chromium, remote desktops) for seconds after load; plain
+    # lights look as good for these simple shapes.
+    s.configure_environment_map(None)
+    # Shadow maps are the costliest part of a frame under software rendering.
+    s.configure_default_lights(enabled=True, cast_shadow=False)
+    s.set_up_direction("+z")
+
+
 class PlaybackScene:
     """3D scene nodes for several results files on one viser server.
 
@@ -204,6 +225,9 @@ class PlaybackScene:
     gives every load its own root name, so no name is reused).  Names are
     ``<root>/run<k>/...`` per file, each run under its own frame node whose
     position is the run's placement offset (:meth:`set_placement`).
+
+    The server's world settings come from :func:`configure_world`, called
+    once by the owner of the server.
 
     Args:
         server: viser server.
@@ -258,13 +282,6 @@ class PlaybackScene:
 
     def _build(self, show_frames: bool) -> None:
         s = self.server.scene
-        # The default HDRI environment map stalls software-rendered pages
-        # (headless Chromium, remote desktops) for seconds after load; plain
-        # lights look as good for these simple shapes.
-        s.configure_environment_map(None)
-        # viser's default key/fill lights, without shadows: shadow maps are
-        # the costliest part of a frame under software rendering.
-        s.configure_default_lights(enabled=True, cast_shadow=False)
         if self.root:
             self.root_frame = self._keep(s.add_frame(self.root, show_axes=False))
         self._keep(
@@ -275,7 +292,6 @@ class PlaybackScene:
                 intensity=0.6,
             )
         )
-        s.set_up_direction("+z")
 
         grid = sc.ground_grid(self.results, self.size)
         radius, z_disc = horizon_plane(self.results)
@@ -756,6 +772,7 @@ class ViewerApp:
         self._setting_window = False
         self._ready = False
         self._generation = 0
+        configure_world(server)
         self.errors_md = server.gui.add_markdown("", order=ORDER["errors"], visible=False)
         self._build_controls()
         self._load(list(results_list), first=True)

@@ -224,7 +224,7 @@ def export_html(
     Returns:
         The written path.
     """
-    from kanemb.viewer.app import PlaybackScene, _quiet  # app imports this module lazily too
+    from kanemb.viewer.app import PlaybackScene, _quiet, configure_world  # app imports this module lazily too
 
     results = [r if isinstance(r, sc.Results) else sc.load_results(r) for r in results_list]
     out_path = Path(out_path)
@@ -235,6 +235,7 @@ def export_html(
     with _quiet():
         server = viser.ViserServer(host=host, port=_free_port(host), verbose=False)
     try:
+        configure_world(server)
         scene = PlaybackScene(server, results, root=ROOT if follow else "")
         offset = None
         if follow:

@@ -12,7 +12,8 @@ Two short simulations of shipped models are run once per module:
 
 The scene mapping is checked on them, then real-browser checks (Debian
 chromium, marker ``browser``): the PRPS file, the cluster in contact, and
-``kanemb view MODEL.yaml --watch`` following an edit of the model file.  Screenshots go to
+``kanemb view MODEL.yaml --watch`` following an edit of the model file, and a reload in
+place keeping the view the user chose.  Screenshots go to
 ``tests/artifacts/``.
 """
 
@@ -383,6 +384,53 @@ def test_cluster_canopies_labelled_coloured_and_contact_highlighted(real_files, 
         handle.stop()
 
 
+def _reported_camera(client, moved_from=None, timeout_s=10.0):
+    """The browser's camera ``(position, look_at)`` [m] once it has reported
+    a change from ``moved_from`` (or at once), as the server last heard it."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        cam = client.camera
+        now = (np.array(cam.position), np.array(cam.look_at))
+        if moved_from is None or not np.allclose(now[0], moved_from[0], atol=1e-6):
+            return now
+        if time.monotonic() > deadline:
+            return now
+        time.sleep(0.2)
+
+
+@pytest.mark.browser
+def test_a_reload_keeps_the_view_the_user_chose(real_files, prps, chromium):
+    """A free camera the user moved stays where it is across a reload in
+    place: re-sending the scene's up direction made the browser snap its
+    camera back to the initial pose (viser re-applies the initial camera on
+    any change of the root's orientation), every reload, in every camera mode."""
+    from kanemb.viewer.app import serve
+
+    handle = serve([prps], "127.0.0.1", _free_port())
+    app = handle.app
+    pg = chromium.new_page()
+    try:
+        pg.goto(handle.url)
+        pg.locator("[role=slider]").first.wait_for(state="visible")
+        app.jump_to(2.5)
+        app.camera_dd.value = "Free"
+        client = next(iter(handle.server.get_clients().values()))
+        start = _reported_camera(client)
+        initial = np.array(handle.server.initial_camera.position)
+        # The user's view: 30 m aside and 10 m up from where the follow left it.
+        client.camera.position = start[0] + np.array([0.0, -30.0, 10.0])
+        chosen = _reported_camera(client, moved_from=start)
+        assert not np.allclose(chosen[0], initial, atol=1.0), "the chosen view is the initial one"
+        app.reload([sc.load_results(real_files["prps"])])
+        pg.wait_for_timeout(3_000)
+        kept = _reported_camera(client)
+        np.testing.assert_allclose(kept[0], chosen[0], atol=1e-3, err_msg="camera moved by the reload")
+        np.testing.assert_allclose(kept[1], chosen[1], atol=1e-3, err_msg="camera target moved by the reload")
+    finally:
+        pg.close()
+        handle.stop()
+
+
 @pytest.mark.browser
 def test_watch_reloads_after_an_edit_of_the_model(tmp_path, chromium):
     from kanemb.viewer.watch import watch_viewer
@@ -431,6 +479,18 @@ def test_watch_reloads_after_an_edit_of_the_model(tmp_path, chromium):
                 break
             time.sleep(0.2)
         np.testing.assert_allclose(camera_offset(), offset_before, rtol=1e-6, atol=1e-6)
+        # ... and looking at the new run's followed point, not back at the
+        # start (the initial camera has the same offset, so the offset alone
+        # cannot tell the two apart).
+        target = app.scene.follow_point(t_show, app.camera_mode)
+        deadline = time.monotonic() + 10.0
+
+        def look_at():
+            return np.asarray(next(iter(handle.server.get_clients().values())).camera.look_at)
+
+        while not np.allclose(look_at(), target, atol=1e-3) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        np.testing.assert_allclose(look_at(), target, atol=1e-3)
         i = sc.sample_index(r1.time, t_show)
         assert (
             r1.parachutes[0].diameter[i] > 1.3 * r0.parachutes[0].diameter[sc.sample_index(r0.time, t_show)]
