@@ -384,18 +384,26 @@ def test_cluster_canopies_labelled_coloured_and_contact_highlighted(real_files, 
         handle.stop()
 
 
-def _reported_camera(client, moved_from=None, timeout_s=10.0):
-    """The browser's camera ``(position, look_at)`` [m] once it has reported
-    a change from ``moved_from`` (or at once), as the server last heard it."""
+def _first_client(server, timeout_s=20.0):
+    """The first browser client once it has reported its camera (viser registers a client on
+    its first camera message, a moment after the page shows its controls)."""
     deadline = time.monotonic() + timeout_s
     while True:
-        cam = client.camera
-        now = (np.array(cam.position), np.array(cam.look_at))
-        if moved_from is None or not np.allclose(now[0], moved_from[0], atol=1e-6):
-            return now
-        if time.monotonic() > deadline:
-            return now
-        time.sleep(0.2)
+        for client in server.get_clients().values():
+            try:
+                client.camera.position  # noqa: B018  (raises until the browser has reported)
+            except AssertionError:
+                continue
+            return client
+        assert time.monotonic() < deadline, "no browser client reported its camera"
+        time.sleep(0.1)
+
+
+def _camera(client):
+    """The client's camera ``(position, look_at)`` [m], as the browser last reported it or the
+    server last set it."""
+    cam = client.camera
+    return np.array(cam.position), np.array(cam.look_at)
 
 
 @pytest.mark.browser
@@ -412,18 +420,20 @@ def test_a_reload_keeps_the_view_the_user_chose(real_files, prps, chromium):
     try:
         pg.goto(handle.url)
         pg.locator("[role=slider]").first.wait_for(state="visible")
+        client = _first_client(handle.server)
         app.jump_to(2.5)
         app.camera_dd.value = "Free"
-        client = next(iter(handle.server.get_clients().values()))
-        start = _reported_camera(client)
+        pg.wait_for_timeout(1_000)
+        start = _camera(client)
         initial = np.array(handle.server.initial_camera.position)
         # The user's view: 30 m aside and 10 m up from where the follow left it.
         client.camera.position = start[0] + np.array([0.0, -30.0, 10.0])
-        chosen = _reported_camera(client, moved_from=start)
+        pg.wait_for_timeout(1_000)  # applied in the browser, which reports it back
+        chosen = _camera(client)
         assert not np.allclose(chosen[0], initial, atol=1.0), "the chosen view is the initial one"
         app.reload([sc.load_results(real_files["prps"])])
         pg.wait_for_timeout(3_000)
-        kept = _reported_camera(client)
+        kept = _camera(client)
         np.testing.assert_allclose(kept[0], chosen[0], atol=1e-3, err_msg="camera moved by the reload")
         np.testing.assert_allclose(kept[1], chosen[1], atol=1e-3, err_msg="camera target moved by the reload")
     finally:
