@@ -158,7 +158,19 @@ def rk4_step_cost(m, nsteps, reps, h=1e-3):
             method=1, rtol=1e-6, atol=1e-6, hmax=h, hmin=1e-12, dt_sample=1.0, max_steps=10 * k
         )
         code = I.integrate_segment(
-            M, D, S, x, 0.0, k * h, h, np.inf, np.zeros((1, 1)), *none, np.zeros((I.work_rows(1, n), n)), st
+            M,
+            D,
+            S,
+            x,
+            0.0,
+            k * h,
+            h,
+            np.inf,
+            np.zeros((1, 1)),
+            np.zeros((8, 0)),  # extrema of no columns: nothing recorded, as with no samples
+            *none,
+            np.zeros((I.work_rows(1, n), n)),
+            st,
         )[0]
         if code != I.DONE or st[0] != k:
             raise RuntimeError(f"RK4 benchmark run ended with status {code} after {st[0]} of {k} steps")

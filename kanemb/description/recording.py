@@ -69,6 +69,80 @@ def row_layout(model):
     return out, c
 
 
+# -- extrema: the largest and smallest value of every recorded column over the whole integration ---
+#
+# A sampled series shows a short load peak only if a sample happens to fall on it: the snatch at line
+# stretch lasts a few milliseconds, output.interval is typically 20 ms. So the integrators also fold
+# the row at every accepted step, at every (re)start and at every sample into running extrema
+# (kanemb.simulate.sampling.track_extrema): the exact value of the model's channel at a time the
+# integration resolved, whatever the output grid.
+
+#: Rows of the extrema array (float64, EXTREMA_ROWS x ncol), one column per row column.
+EXT_MAX, EXT_T_MAX, EXT_MIN, EXT_T_MIN, EXT_ROW, EXT_NORM_MAX, EXT_T_NORM_MAX, EXT_IS_VEC3 = range(8)
+EXTREMA_ROWS = 8
+
+#: The extrema kept per series (names of the HDF5 attributes; kanemb.results): per component
+#: (max, time of max, min, time of min) and, for a 3-vector series, the largest norm and its time.
+EXTREMA_KEYS = ("max", "time_of_max", "min", "time_of_min", "norm_max", "time_of_norm_max")
+
+
+def new_extrema(layout, ncol):
+    """The running extrema for rows of `layout` (from `row_layout`): max -inf, min +inf, times NaN,
+    and row EXT_IS_VEC3 marking the first column of each 3-vector series (its norm is tracked).
+
+    >>> import numpy as np
+    >>> ext = new_extrema([("/forces/f/force", 1, 3, "N"), ("/forces/f/tension", 4, 1, "N")], 5)
+    >>> ext.shape, ext[EXT_IS_VEC3].tolist()
+    ((8, 5), [0.0, 1.0, 0.0, 0.0, 0.0])
+    """
+    import numpy as np  # lazy: the description layer imports without numpy work at module load
+
+    ext = np.full((EXTREMA_ROWS, ncol), np.nan)
+    ext[EXT_MAX] = -np.inf
+    ext[EXT_MIN] = np.inf
+    ext[EXT_NORM_MAX] = -np.inf
+    ext[EXT_IS_VEC3] = 0.0
+    for _path, c, w, _unit in layout:
+        if w == 3:
+            ext[EXT_IS_VEC3, c] = 1.0
+    return ext
+
+
+def fold_extrema(ext, layout, into):
+    """Merge the running extrema `ext` of rows of `layout` into `into`, a dict
+    {series path: {key: array or float}} (keys EXTREMA_KEYS; norm keys only for 3-vectors);
+    idempotent, so it can run after every integrator call. Columns never reached (no finite value)
+    are left out."""
+    import numpy as np
+
+    for path, c, w, _unit in layout:
+        hi, lo = ext[EXT_MAX, c : c + w], ext[EXT_MIN, c : c + w]
+        if not (np.all(np.isfinite(hi)) and np.all(np.isfinite(lo))):
+            continue
+        got = {
+            "max": hi.copy(),
+            "time_of_max": ext[EXT_T_MAX, c : c + w].copy(),
+            "min": lo.copy(),
+            "time_of_min": ext[EXT_T_MIN, c : c + w].copy(),
+        }
+        if w == 3 and np.isfinite(ext[EXT_NORM_MAX, c]):
+            got["norm_max"] = float(ext[EXT_NORM_MAX, c])
+            got["time_of_norm_max"] = float(ext[EXT_T_NORM_MAX, c])
+        old = into.get(path)
+        if old is None or old["max"].shape != got["max"].shape:
+            into[path] = got
+            continue
+        up = got["max"] > old["max"]
+        old["max"] = np.where(up, got["max"], old["max"])
+        old["time_of_max"] = np.where(up, got["time_of_max"], old["time_of_max"])
+        down = got["min"] < old["min"]
+        old["min"] = np.where(down, got["min"], old["min"])
+        old["time_of_min"] = np.where(down, got["time_of_min"], old["time_of_min"])
+        if "norm_max" in got and got["norm_max"] > old.get("norm_max", -np.inf):
+            old["norm_max"], old["time_of_norm_max"] = got["norm_max"], got["time_of_norm_max"]
+    return into
+
+
 #: Largest sample buffer of one integrator call [bytes].
 BUFFER_BYTES = 32 * 2**20
 

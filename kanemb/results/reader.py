@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 import os
 import re
 import shutil
@@ -694,6 +695,77 @@ class Results:
         raise ChannelError(
             f"no channel {path!r} in {self.path}{_did_you_mean(path, known)}; channels: {known}"
         )
+
+    def extreme(self, spec: str, kind: str = "max") -> tuple[float, float]:
+        """``(value, time [s])`` of the largest (``kind="max"``) or smallest (``"min"``) value of a
+        scalar channel spec, over the samples and over every state the integration reached: the
+        integrators fold each (re)start, accepted step and sample into the series' extrema (dataset
+        attributes ``max``, ``time_of_max``, ``min``, ``time_of_min``, ``norm_max``,
+        ``time_of_norm_max``), so a peak shorter than ``output.interval`` (a snatch load) is not
+        missed. A spec without tracked extrema (a file written before they were recorded, an
+        environment series, the smallest norm) gives the samples' extreme. ``(nan, nan)`` when
+        nothing is finite.
+
+        >>> import numpy as np
+        >>> r = Results.from_arrays([0.0, 1.0], {"forces/r/tension": (np.array([0.0, 5.0]), "N",
+        ...     {"max": np.array([9.0]), "time_of_max": np.array([0.4]), "min": np.array([0.0]),
+        ...      "time_of_min": np.array([0.0])})})
+        >>> r.extreme("forces/r/tension"), r.extreme("forces/r/tension", "min")
+        ((9.0, 0.4), (0.0, 0.0))
+        """
+        if kind not in ("max", "min"):
+            raise ValueError(f"kind must be 'max' or 'min', not {kind!r}")
+        values = np.asarray(self.channel(spec)[0], dtype=float)
+        if values.ndim != 1:
+            raise ChannelError(
+                f"{spec!r} has {values.shape[1]} columns: name one, e.g. {spec}[0] or {spec}[norm]"
+            )
+        best, t_best = math.nan, math.nan
+        ok = np.isfinite(values)
+        if ok.any():
+            i = int(np.nanargmax(values) if kind == "max" else np.nanargmin(values))
+            best, t_best = float(values[i]), float(self.time[i])
+        tracked = self._tracked(spec, kind)
+        if tracked is not None and math.isfinite(tracked[0]):
+            better = tracked[0] > best if kind == "max" else tracked[0] < best
+            if not math.isfinite(best) or better:
+                best, t_best = tracked
+        return best, t_best
+
+    def _tracked(self, spec, kind):
+        """The integration's extreme of a scalar spec from the series attributes, or None."""
+        m = _SPEC.match(spec)
+        path, comp = m.group("path"), m.group("comp")
+        sign = 1.0
+        if path not in self._src.series_paths:
+            parent, _, leaf = path.rpartition("/")
+            if leaf not in _ALIASES:
+                return None
+            path = f"{parent}/{_ALIASES[leaf][0]}"
+            comp = {"altitude": "2", "speed": "norm", "descent_rate": "2"}[leaf]
+            sign = -1.0 if leaf == "descent_rate" else 1.0
+        if path not in self._src.series_paths:
+            return None
+        a = self._src.series_attrs(path)
+        if comp == "norm":
+            if kind != "max" or "norm_max" not in a:
+                return None
+            return float(a["norm_max"]), float(a["time_of_norm_max"])
+        want = kind if sign > 0 else ("min" if kind == "max" else "max")
+        if want not in a:
+            return None
+        hi = np.atleast_1d(np.asarray(a[want], dtype=float))
+        th = np.atleast_1d(np.asarray(a[f"time_of_{want}"], dtype=float))
+        if comp is None:
+            i = 0
+        else:
+            names = _as_list(a.get("names")) or (
+                ["x", "y", "z"] if hi.size == 3 else ["w", "x", "y", "z"] if hi.size == 4 else []
+            )
+            i = int(comp) if re.fullmatch(r"\d+", comp) else (names.index(comp) if comp in names else -1)
+        if not 0 <= i < hi.size:
+            return None
+        return sign * float(hi[i]), float(th[i])
 
     def _component(self, spec, path, values, units, comp):
         ncol = values.shape[1] if values.ndim == 2 else 0

@@ -720,11 +720,19 @@ class Recorder:
         self.stats["flushes"] += 1
         self.stats["flush_seconds"] += _time.perf_counter() - t0
 
-    def close(self, status: str = "complete", solver_stats: Mapping[str, Any] | None = None) -> None:
+    def close(
+        self,
+        status: str = "complete",
+        solver_stats: Mapping[str, Any] | None = None,
+        extrema: Mapping[str, Mapping[str, Any]] | None = None,
+    ) -> None:
         """Flush everything, set the root ``status`` (and ``solver_stats`` as JSON) and close.
 
-        ``status`` is ``'complete'``, ``'interrupted'`` or ``'failed: <reason>'``. Closing twice is
-        allowed (the second call does nothing).
+        ``status`` is ``'complete'``, ``'interrupted'`` or ``'failed: <reason>'``. ``extrema``
+        (``{series path: {key: value}}``, keys ``max``, ``time_of_max``, ``min``, ``time_of_min``
+        per column and ``norm_max``, ``time_of_norm_max`` for a 3-vector) become attributes of the
+        series' datasets: the extremes the integration reached, between samples too. Closing twice
+        is allowed (the second call does nothing).
         """
         if self._closed:
             return
@@ -747,6 +755,11 @@ class Recorder:
                 self._f.attrs["closed"] = _utc_now()
                 if solver_stats is not None:
                     self._f.attrs["solver_stats"] = json.dumps(dict(solver_stats), default=_json_default)
+                for path, ex in (extrema or {}).items():
+                    ds = self._f.get(path)
+                    if isinstance(ds, h5py.Dataset):
+                        for k, v in ex.items():
+                            ds.attrs[k] = np.asarray(v, dtype=float)
         finally:
             self._closed = True
             try:

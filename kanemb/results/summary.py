@@ -8,7 +8,7 @@ import numpy as np
 
 from .reader import Results, open_results
 
-__all__ = ["info_text", "peak"]
+__all__ = ["info_text", "peak", "peak_of"]
 
 
 def peak(time: np.ndarray, values: np.ndarray) -> tuple[float, float] | None:
@@ -26,6 +26,21 @@ def peak(time: np.ndarray, values: np.ndarray) -> tuple[float, float] | None:
         return None
     i = int(np.nanargmax(mag))
     return float(mag[i]), float(time[i])
+
+
+def peak_of(res: Results, spec: str) -> tuple[float, float] | None:
+    """Largest magnitude of a channel spec and its time [s], over every state the integration
+    reached (:meth:`Results.extreme`: between samples too) for a scalar or a 3-vector (by its norm);
+    other series by their samples (:func:`peak`). None when there is no finite value."""
+    values = np.asarray(res.channel(spec)[0], dtype=float)
+    if values.ndim == 2 and values.shape[1] == 3:
+        got = [res.extreme(f"{spec}[norm]", "max")]
+    elif values.ndim == 1:
+        got = [res.extreme(spec, "max"), res.extreme(spec, "min")]
+    else:
+        return peak(res.time, values)
+    got = [(abs(v), tv) for v, tv in got if np.isfinite(v)]
+    return max(got, key=lambda g: g[0]) if got else None
 
 
 def _model_name(attrs: dict) -> str:
@@ -149,18 +164,18 @@ def _info(res: Results) -> str:
         out.append(f"  {te:>12.6g} s  {name:<20} {detail}")
 
     out.append("")
-    out.append("peaks (max |x|; vectors by magnitude)")
+    out.append("peaks (max |x|; vectors by magnitude; between samples too)")
     rows = []
     for name in res.body_names:
         try:
-            v, u = res.channel(f"bodies/{name}/speed")
+            _v, u = res.channel(f"bodies/{name}/speed")
         except LookupError:
             continue
-        rows.append((f"bodies/{name}/speed", peak(t, v), u))
+        rows.append((f"bodies/{name}/speed", peak_of(res, f"bodies/{name}/speed"), u))
     for name in res.force_names:
         fd = res.force(name)
         for c in fd:
-            rows.append((f"forces/{name}/{c}", peak(t, fd[c]), _units(fd.units[c])))
+            rows.append((f"forces/{name}/{c}", peak_of(res, f"forces/{name}/{c}"), _units(fd.units[c])))
     width = max([len(r[0]) for r in rows], default=0)
     for spec, pk, u in rows:
         if pk is None:

@@ -1,7 +1,9 @@
 """Derived channels computed from each recorded block of samples (cluster-level outputs).
 
 `declare(model)` lists the extra series a model gets; `compute(model, data)` returns their values for a
-block of rows, from the per-item series already split out of the rows (no extra RHS evaluations).
+block of rows, from the per-item series already split out of the rows (no extra RHS evaluations);
+`extrema(model, tracked)` the extremes between samples that follow from their sources' (the
+integration's extremes, kanemb.description.recording.fold_extrema).
 """
 
 from __future__ import annotations
@@ -65,3 +67,17 @@ def compute(model, data: dict) -> dict:
         for b in names[i + 1 :]:
             res[f"/cluster/distance/{a}__{b}"] = np.linalg.norm(pos[a] - pos[b], axis=1)
     return res
+
+
+def extrema(model, tracked: dict) -> dict:
+    """Extremes of the derived series that follow exactly from the tracked extremes of their sources:
+    the largest single-riser tension over the run is the largest of the risers' largest tensions
+    (its smallest value does not follow from theirs and is left to the samples)."""
+    risers = _risers(model) if len([f for f in model.forces if f.family == "parachute"]) >= 2 else []
+    got = [tracked.get(f"/forces/{n}/tension") for n in risers]
+    if not risers or any(g is None for g in got):
+        return {}
+    best = max(got, key=lambda g: float(g["max"][0]))
+    return {
+        "/cluster/riser_tension_max": {"max": best["max"].copy(), "time_of_max": best["time_of_max"].copy()}
+    }

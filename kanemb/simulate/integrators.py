@@ -20,7 +20,7 @@ from kanemb.kernels.jit import kernel
 from kanemb.kernels.kinematics import normalize_quaternions
 from kanemb.kernels.rhs import evaluate_state, evaluate_state_body, rhs, rhs_body
 from kanemb.simulate.jacobian import fd_jacobian, lu_factor, lu_solve
-from kanemb.simulate.sampling import signal_value, write_row, write_row_body
+from kanemb.simulate.sampling import signal_value, track_extrema, track_state, write_row, write_row_body
 
 #: solver.method names of the compiled integrators and their SolverSettings.method codes
 METHOD_CODES = {"dopri5": 0, "rk4": 1, "ros34pw2": 2}
@@ -160,26 +160,27 @@ def _locate(M, D, rc, t0, h, ev_active, g0, g1, xs, tol):
 
 
 @kernel
-def write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample):
+def write_samples(M, D, rc, t, hh, t_stop, xs, buf, ext, nrow, t_sample, dt_sample):
     """The samples of one step [t, t + hh] up to t_stop [s], from its dense output rc: every
     dt_sample [s] from t_sample, into buf from row nrow while it has room (xs: scratch state).
-    Returns (next sample time [s], rows). One call per step, with the state evaluation and the row
+    Every row is folded into the running extrema ext. Returns (next sample time [s], rows). One call per step, with the state evaluation and the row
     inlined: each call passes the Model and Data tuples flattened, and two calls per sample cost
     about half as much as the evaluation itself."""
     while t_sample <= t_stop and nrow < buf.shape[0]:
         dense(rc, (t_sample - t) / hh, xs)
         evaluate_state_body(t_sample, xs, M, D)
         write_row_body(M, D, t_sample, xs, buf[nrow])
+        track_extrema(ext, buf[nrow], t_sample)
         nrow += 1
         t_sample += dt_sample
     return t_sample, nrow
 
 
 @kernel(inline="always")
-def _segment_start(M, D, t, x, k1, g0, stats):
+def _segment_start(M, D, t, x, k1, g0, ext, stats):
     """At the start of a call, for every adaptive method: clear the rows and event slots of stats;
     unless the call resumes the previous one (stats[5] == 1), evaluate f at (t, x) into k1 and the
-    event values into g0. Returns (False if the mass matrix is singular there, True when this was
+    event values into g0, and fold the row there into the extrema ext. Returns (False if the mass matrix is singular there, True when this was
     a fresh start)."""
     stats[3] = 0
     stats[4] = -1
@@ -190,11 +191,12 @@ def _segment_start(M, D, t, x, k1, g0, stats):
     stats[2] += 1
     if g0.shape[0] > 0:
         event_values(M, D, t, x, g0)
+    track_state(M, D, t, x, ext)  # a start (after an event: the state its actions made)
     return True, True
 
 
 @kernel(inline="always")
-def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats):
+def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, ext, nrow, reserve, max_steps, stats):
     """Before a step, for every method: at t_end, write the samples due exactly there and end the
     call (DONE); end it too when the step budget is spent (MAX_STEPS) or the buffer has only its
     reserve left (BUFFER_FULL). Returns (status, or -1 to take the step; next sample time [s]); on an
@@ -203,6 +205,7 @@ def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max
         while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
             evaluate_state(t, x, M, D)
             write_row(M, D, t, x, buf[nrow])
+            track_extrema(ext, buf[nrow], t)
             nrow += 1
             t_sample += dt_sample
         stats[3] = nrow
@@ -218,7 +221,7 @@ def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max
 
 @kernel(inline="always")
 def _end_step(
-    M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
+    M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, ext, nrow, t_sample, dt_sample, tol_event
 ):
     """After an accepted step [t, t + hh] to xn (k7 = f there, rc its dense output; D holds the
     evaluation at the new state): locate the earliest event, write the samples up to it or to the step
@@ -229,6 +232,11 @@ def _end_step(
     t_new = t + hh
     th_end = 1.0
     fired = -1
+    # The step end's row, while D holds the evaluation at (t_new, xn): folded into the extrema below
+    # unless an event cuts the step (the state past an event, before its actions, was never reached).
+    track = ext.shape[1] > 0
+    if track:
+        write_row(M, D, t_new, xn, ext[4])
     if ne > 0:
         for i in range(ne):
             g1[i] = _event_g(M, D, i, t_new, xn)  # D holds the evaluation at (t_new, xn)
@@ -237,7 +245,9 @@ def _end_step(
             th_end = 1.0
     t_stop = t + th_end * hh
     if t_sample <= t_stop and nrow < buf.shape[0]:  # samples inside the step, up to the stop time
-        t_sample, nrow = write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample)
+        t_sample, nrow = write_samples(M, D, rc, t, hh, t_stop, xs, buf, ext, nrow, t_sample, dt_sample)
+    if track and fired < 0:
+        track_extrema(ext, ext[4], t_new)
     if fired >= 0:
         dense(rc, th_end, x)
         normalize_quaternions(M, x)
@@ -264,11 +274,13 @@ def _error_norm(x, xn, k1, k3, k4, k5, k6, k7, h, rtol, atol):
 
 
 @kernel
-def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1, W, stats):
+def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_active, g0, g1, W, stats):
     """Advance x (in place) from t [s] towards t_end [s]; S: the SolverSettings record.
 
     S.method 0 = DOPRI5 (adaptive; h is the first trial step), 1 = RK4 (fixed step h). Samples every
-    S.dt_sample from t_sample into buf (rows of `write_row`); ev_active, g0, g1: the events.
+    S.dt_sample from t_sample into buf (rows of `write_row`); ext: the running extrema of the rows
+    (kanemb.description.recording.new_extrema), folded at every (re)start, accepted step end and
+    sample, so a peak between two samples is kept (an ext of no columns: nothing tracked); ev_active, g0, g1: the events.
     W: work array (work_rows(S.method, n), n). stats: int64 [steps, rejected, evaluations, rows written, event index] and
     optionally a sixth entry, the resume flag: when it is 1, the call continues the previous one
     (BUFFER_FULL or MAX_STEPS) with the same W, g0 and g1, so the first derivative and the event
@@ -284,7 +296,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
     xs, xn = W[7], W[8]
     rc = W[9:14]
     nrow = 0
-    ok, fresh = _segment_start(M, D, t, x, k1, g0, stats)
+    ok, fresh = _segment_start(M, D, t, x, k1, g0, ext, stats)
     if not ok:
         return SINGULAR, t, h, t_sample
     if method == 0 and fresh:  # DOPRI5's controller memory: no previous error, no rejection
@@ -292,7 +304,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
         W[15, 0] = 0.0
     while True:
         status, t_sample = _segment_end(
-            M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
+            M, D, t, t_end, x, t_sample, dt_sample, buf, ext, nrow, reserve, max_steps, stats
         )
         if status >= 0:
             return status, t, h, t_sample
@@ -424,7 +436,25 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1,
         stats[0] += 1
         t_new = t + hh
         fired, t_stop, t_sample, nrow = _end_step(
-            M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
+            M,
+            D,
+            rc,
+            t,
+            hh,
+            x,
+            xn,
+            xs,
+            k1,
+            k7,
+            ev_active,
+            g0,
+            g1,
+            buf,
+            ext,
+            nrow,
+            t_sample,
+            dt_sample,
+            tol_event,
         )
         if fired >= 0:
             stats[3] = nrow
@@ -498,7 +528,7 @@ def work_rows(method: int, n: int) -> int:
 
 
 @kernel
-def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0, g1, W, stats):
+def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_active, g0, g1, W, stats):
     """integrate_segment's contract for the Rosenbrock W-method ROS34PW2 (S.method 2).
 
     W: work array (RW_WORK_ROWS + 2 n + 1, n): stage vectors, dense output, the bookkeeping in the
@@ -520,7 +550,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
     piv = W[RW_WORK_ROWS + 2 * n]
     book = W[14:19, 0]  # [Jacobian valid, age, h of E, E valid, rejections in a row]
     nrow = 0
-    ok, fresh = _segment_start(M, D, t, x, k1, g0, stats)
+    ok, fresh = _segment_start(M, D, t, x, k1, g0, ext, stats)
     if not ok:
         return SINGULAR, t, h, t_sample
     if fresh:
@@ -529,7 +559,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
         book[4] = 0.0
     while True:
         status, t_sample = _segment_end(
-            M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
+            M, D, t, t_end, x, t_sample, dt_sample, buf, ext, nrow, reserve, max_steps, stats
         )
         if status >= 0:
             return status, t, h, t_sample
@@ -647,7 +677,25 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ev_active, g0
         stats[0] += 1
         t_new = t + hh
         fired, t_stop, t_sample, nrow = _end_step(
-            M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, nrow, t_sample, dt_sample, tol_event
+            M,
+            D,
+            rc,
+            t,
+            hh,
+            x,
+            xn,
+            xs,
+            k1,
+            k7,
+            ev_active,
+            g0,
+            g1,
+            buf,
+            ext,
+            nrow,
+            t_sample,
+            dt_sample,
+            tol_event,
         )
         if fired >= 0:
             stats[3] = nrow

@@ -20,6 +20,8 @@ from kanemb.description.recording import (  # noqa: F401  (re-exported)
     BUFFER_BYTES,
     _precheck,
     check_settings,
+    fold_extrema,
+    new_extrema,
     row_layout,
 )
 from kanemb.description.system import SOLVER_TABLE
@@ -30,7 +32,7 @@ from kanemb.parachute.fill import next_fill_record, record_fill_values
 from kanemb.simulate import derived
 from kanemb.simulate import integrators as I
 from kanemb.simulate.actions import apply_actions
-from kanemb.simulate.sampling import write_row
+from kanemb.simulate.sampling import track_extrema, write_row
 
 _STATUS_TEXT = {
     I.STEP_TOO_SMALL: "step size fell below min_step",
@@ -105,6 +107,9 @@ class _Sink:
         self.last_time = -math.inf
         self.events = []
         self._derived = frozenset()
+        # {series path: {key: value}} over every (re)start, accepted step and sample of the run
+        # (kanemb.description.recording.fold_extrema); written with the series at the end
+        self.extrema: dict[str, dict] = {}
 
     def _declare(self, path, tail, unit, attrs=None):
         """A series that starts now: earlier rows read NaN."""
@@ -190,6 +195,12 @@ class _Sink:
         if self.recorder is not None:
             self.recorder.append(rows[:, 0].copy(), data)
 
+    def fold_extrema(self, ext, layout, model) -> None:
+        """Merge an integrator call's running extrema (rows of `layout`) into the run's, and those
+        of the derived series that follow from them."""
+        fold_extrema(ext, layout, self.extrema)
+        self.extrema.update(derived.extrema(model, self.extrema))
+
     def event(self, t, name, detail):
         self.events.append((float(t), name, detail))
         if self.recorder is not None:
@@ -202,7 +213,7 @@ class _Sink:
         series = {}
         for path, parts in self.series.items():
             arr = np.concatenate(parts) if parts else np.zeros((0,) + self.shapes[path])
-            series[path] = (arr, self.units[path])
+            series[path] = (arr, self.units[path], self.extrema.get(path, {}))
         return Results.from_arrays(t, series, attrs=attrs, group_attrs=group_attrs, events=self.events)
 
 
@@ -326,6 +337,7 @@ def simulate(
             if model is not declared:
                 layout, ncol = layout0 if declared is None else row_layout(model)
                 sink.declare(model, layout)
+                ext = new_extrema(layout, ncol)
                 ga = group_attrs_of(model)
                 for g, a in ga.items():
                     if g not in gattrs:
@@ -404,7 +416,7 @@ def simulate(
                 max_steps=min(left, budget),
                 tol_event=1e-10,
             )
-            common = (x, t, t_stop, h, t_sample, buf, active, g0, g1, W, st)
+            common = (x, t, t_stop, h, t_sample, buf, ext, active, g0, g1, W, st)
             c0 = _time.perf_counter()
             if use_scipy:
                 from kanemb.simulate.scipy_path import (
@@ -423,6 +435,7 @@ def simulate(
             stats_total["evaluations"] += int(st[2])
             stats_total["segments"] += 1
             sink.append(buf[: st[3]], layout, model)
+            sink.fold_extrema(ext, layout, model)
             if recorder is not None:
                 recorder.tick()
             if progress is not None:
@@ -470,7 +483,7 @@ def simulate(
         if recorder is not None:
             try:
                 with _signals_deferred():
-                    recorder.close(status, stats_total)
+                    recorder.close(status, stats_total, extrema=sink.extrema)
             except KeyboardInterrupt as e:  # a signal that came while closing: honoured now
                 if error is None:
                     status, error = "interrupted", e
@@ -546,6 +559,9 @@ def _final_row(model, x, t, sink, locked, layout=None):
     evaluate(t, x, model.arrays, D)
     row = np.zeros((1, ncol))
     write_row(model.arrays, D, t, x, row[0])
+    ext = new_extrema(layout, ncol)
+    track_extrema(ext, row[0], t)
+    sink.fold_extrema(ext, layout, model)
     if sink.nrows and sink.last_time >= t:
         return
     sink.append(row, layout, model)

@@ -58,6 +58,40 @@ def write_row_body(M, D, t, x, row):
 
 
 @kernel
+def track_extrema(ext, row, t):
+    """Fold one recorded row at time t [s] into the running extrema ext (rows as in
+    kanemb.description.recording: max, its time, min, its time, scratch row, largest norm of a
+    3-vector series and its time, the 3-vector marks). NaN values never count (comparisons with NaN
+    are false). An ext with no columns tracks nothing (a caller that records nothing)."""
+    if ext.shape[1] == 0:
+        return
+    for c in range(1, row.shape[0]):
+        v = row[c]
+        if v > ext[0, c]:
+            ext[0, c] = v
+            ext[1, c] = t
+        if v < ext[2, c]:
+            ext[2, c] = v
+            ext[3, c] = t
+        if ext[7, c] != 0.0:
+            s = math.sqrt(row[c] * row[c] + row[c + 1] * row[c + 1] + row[c + 2] * row[c + 2])
+            if s > ext[5, c]:
+                ext[5, c] = s
+                ext[6, c] = t
+
+
+@kernel
+def track_state(M, D, t, x, ext):
+    """Fold the row of (t, x) into the running extrema ext, D holding the evaluation at (t, x) (an
+    accepted step's end, a (re)start); the row is formed in ext's scratch row."""
+    if ext.shape[1] == 0:
+        return
+    row = ext[4]
+    write_row_body(M, D, t, x, row)
+    track_extrema(ext, row, t)
+
+
+@kernel
 def _family_value(D, slot, row, col):
     """Channel (row, col) of the family output array in slot `slot` (kanemb.forces.registry.OUTPUT_SLOT)."""
     return family_outputs(D)[slot][row, col]

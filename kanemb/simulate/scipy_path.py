@@ -12,12 +12,13 @@ from scipy.integrate import solve_ivp
 
 from kanemb.kernels.rhs import evaluate_state
 from kanemb.simulate import integrators as I
-from kanemb.simulate.sampling import write_row
+from kanemb.simulate.sampling import track_extrema, track_state, write_row
 
 
-def scipy_segment(model, D, S, method, x, t, t_end, h, t_sample, buf, active, g0, g1, W, stats):
+def scipy_segment(model, D, S, method, x, t, t_end, h, t_sample, buf, ext, active, g0, g1, W, stats):
     """integrate_segment's contract on solve_ivp: S is the SolverSettings record (rtol, atol, hmax,
-    dt_sample, reserve), method the solver name "scipy-<solve_ivp method>"."""
+    dt_sample, reserve), method the solver name "scipy-<solve_ivp method>". The extrema ext are
+    folded at the start, at solve_ivp's accepted steps up to the stop time and at the samples."""
     rtol, atol, hmax, dt_sample, reserve = S.rtol, S.atol, S.hmax, S.dt_sample, S.reserve
     M = model.arrays
     ne = len(model.events)
@@ -61,11 +62,17 @@ def scipy_segment(model, D, S, method, x, t, t_end, h, t_sample, buf, active, g0
         for k, te in enumerate(sol.t_events):
             if len(te) and (fired < 0 or te[0] < t1):
                 fired, t1 = idx[k], float(te[0])
+    for tk, yk in zip(sol.t, sol.y.T):
+        if tk <= t1 + 1e-12 * max(1.0, abs(t1)):  # past an event the state was never reached
+            xk = np.ascontiguousarray(yk)
+            evaluate_state(float(tk), xk, M, D)
+            track_state(M, D, float(tk), xk, ext)
     nrow = 0
     while t_sample <= t1 + 1e-12 * max(1.0, abs(t1)) and nrow < buf.shape[0]:
         xs = np.ascontiguousarray(sol.sol(t_sample))
         evaluate_state(t_sample, xs, M, D)
         write_row(M, D, t_sample, xs, buf[nrow])
+        track_extrema(ext, buf[nrow], t_sample)
         nrow += 1
         t_sample += dt_sample
     stats[3] = nrow

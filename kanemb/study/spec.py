@@ -303,12 +303,18 @@ class Output:
             return {self.name: _last(vals)}
         if fin.size == 0:
             return {self.name: math.nan}
+        # Extremes over every state the integration reached, not only the samples: a snatch
+        # peak lasts milliseconds, output.interval is typically 20 ms (Results.extreme).
         if self.kind == "max":
-            return {self.name: float(fin.max())}
+            return {self.name: res.extreme(self.target, "max")[0]}
         if self.kind == "min":
-            return {self.name: float(fin.min())}
+            return {self.name: res.extreme(self.target, "min")[0]}
         if self.kind == "max_abs":
-            return {self.name: float(np.abs(fin).max())}
+            return {
+                self.name: max(
+                    abs(res.extreme(self.target, "max")[0]), abs(res.extreme(self.target, "min")[0])
+                )
+            }
         w = np.asarray(res.channel(self.when)[0], dtype=float)
         return {self.name: crossing_value(vals, w, self.level, self.direction)}
 

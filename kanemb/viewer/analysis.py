@@ -358,7 +358,8 @@ def payload_dynamic_pressure(results: sc.Results, t: float) -> float | None:
 def peaks(results: sc.Results) -> list[Peak]:
     """Peak values of one file.
 
-    * peak tension of every two-point force [N] and its time;
+    * peak tension of every two-point force [N] and its time: the largest the
+      integration reached, between samples too, when the file records it;
     * opening-load factor ``Cx = F_max / (q_ls CdS_o)`` of every parachute
       that records ``drag_area``, in a file with a ``line_stretch`` event and
       a recorded density (Knacke, NWC TP 6575, eq. of the opening
@@ -375,6 +376,9 @@ def peaks(results: sc.Results) -> list[Peak]:
     t = results.time
     out: list[Peak] = []
     for tp in results.two_point:
+        if tp.peak is not None:  # the integration's peak, between samples too
+            out.append(Peak(f"tension:{tp.name}", f"peak {tp.name} tension", tp.peak[0], "N", tp.peak[1]))
+            continue
         ten = tp.tension
         if np.isfinite(ten).any():
             k = int(np.nanargmax(ten))

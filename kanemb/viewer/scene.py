@@ -126,6 +126,9 @@ class TwoPointTrack:
         from_body: for a riser *body* drawn as a line (:func:`riser_body_lines`),
             its name; such a line is present wherever its points are finite and
             reads slack where its tension is unknown (NaN).
+        peak: ``(tension [N], time [s])`` of the largest tension the
+            integration reached, between samples too
+            (:meth:`kanemb.results.reader.Results.extreme`), or None.
     """
 
     name: str
@@ -134,6 +137,7 @@ class TwoPointTrack:
     tension: np.ndarray
     bodies: list[str]
     from_body: str | None = None
+    peak: tuple[float, float] | None = None
 
 
 @dataclasses.dataclass
@@ -306,6 +310,11 @@ def load_results(path: str | Path, label: str | None = None) -> Results:
         return from_reader(reader, path=path, label=label)
 
 
+def _peak(reader, spec: str) -> tuple[float, float] | None:
+    value, when = reader.extreme(spec, "max") if hasattr(reader, "extreme") else (np.nan, np.nan)
+    return (float(value), float(when)) if np.isfinite(value) else None
+
+
 def from_reader(reader, path: str | Path | None = None, label: str | None = None) -> Results:
     """Build viewer :class:`Results` from an open :class:`kanemb.results.reader.Results`.
 
@@ -358,6 +367,7 @@ def from_reader(reader, path: str | Path | None = None, label: str | None = None
                     point_b=arr(fd["point_b"]),
                     tension=arr(fd["tension"]),
                     bodies=_str_list(fd.attrs.get("bodies")),
+                    peak=_peak(reader, f"forces/{name}/tension"),
                 )
             )
         if "diameter" in chans:

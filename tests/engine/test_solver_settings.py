@@ -31,7 +31,19 @@ def test_rk4_segment_from_a_settings_record_is_exact_for_free_fall():
     none = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
     st = np.zeros(5, dtype=np.int64)
     code, t, _h, _ts = I.integrate_segment(
-        M, D, S, x, 0.0, k * h, h, np.inf, np.zeros((1, 1)), *none, np.zeros((I.work_rows(1, n), n)), st
+        M,
+        D,
+        S,
+        x,
+        0.0,
+        k * h,
+        h,
+        np.inf,
+        np.zeros((1, 1)),
+        np.zeros((8, 0)),
+        *none,
+        np.zeros((I.work_rows(1, n), n)),
+        st,
     )
     assert code == I.DONE and st[0] == k
     g = 9.80665
