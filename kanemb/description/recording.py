@@ -73,9 +73,10 @@ def row_layout(model):
 #
 # A sampled series shows a short load peak only if a sample happens to fall on it: the snatch at line
 # stretch lasts a few milliseconds, output.interval is typically 20 ms. So the integrators also fold
-# the row at every accepted step, at every (re)start and at every sample into running extrema
+# the row at every (re)start and at every accepted step's end into running extrema
 # (kanemb.simulate.sampling.track_extrema): the exact value of the model's channel at a time the
-# integration resolved, whatever the output grid.
+# integration resolved, whatever the output grid (the reader adds the samples' own extremes,
+# kanemb.results.reader.Results.extreme).
 
 #: Rows of the extrema array (float64, EXTREMA_ROWS x ncol), one column per row column.
 EXT_MAX, EXT_T_MAX, EXT_MIN, EXT_T_MIN, EXT_ROW, EXT_NORM_MAX, EXT_T_NORM_MAX, EXT_IS_VEC3 = range(8)
@@ -110,35 +111,35 @@ def new_extrema(layout, ncol):
 
 def fold_extrema(ext, layout, into):
     """Merge the running extrema `ext` of rows of `layout` into `into`, a dict
-    {series path: {key: array or float}} (keys EXTREMA_KEYS; norm keys only for 3-vectors);
-    idempotent, so it can run after every integrator call. Columns never reached (no finite value)
-    are left out."""
-    import numpy as np
+    {series path: {key: list of floats (per column) or float}} (keys EXTREMA_KEYS; norm keys only
+    for 3-vectors); idempotent. Series never reached (no finite value) are left out.
 
+    >>> ext = new_extrema([("/forces/f/tension", 1, 1, "N")], 2)
+    >>> ext[:4, 1] = [5.0, 0.3, 0.0, 0.0]
+    >>> fold_extrema(ext, [("/forces/f/tension", 1, 1, "N")], {})
+    {'/forces/f/tension': {'max': [5.0], 'time_of_max': [0.3], 'min': [0.0], 'time_of_min': [0.0]}}
+    """
+    # Plain Python on lists: a fold runs once per row layout of a run, and numpy calls per series
+    # cost about 35 us each (2.3 ms for the PRPS's 63 series).
+    hi, thi, lo, tlo, nmax, tnmax = (ext[r].tolist() for r in (0, 1, 2, 3, 5, 6))
+    inf = math.inf
     for path, c, w, _unit in layout:
-        hi, lo = ext[EXT_MAX, c : c + w], ext[EXT_MIN, c : c + w]
-        if not (np.all(np.isfinite(hi)) and np.all(np.isfinite(lo))):
+        h, l_ = hi[c : c + w], lo[c : c + w]
+        if any(v in (inf, -inf) or v != v for v in h + l_):
             continue
-        got = {
-            "max": hi.copy(),
-            "time_of_max": ext[EXT_T_MAX, c : c + w].copy(),
-            "min": lo.copy(),
-            "time_of_min": ext[EXT_T_MIN, c : c + w].copy(),
-        }
-        if w == 3 and np.isfinite(ext[EXT_NORM_MAX, c]):
-            got["norm_max"] = float(ext[EXT_NORM_MAX, c])
-            got["time_of_norm_max"] = float(ext[EXT_T_NORM_MAX, c])
+        got = {"max": h, "time_of_max": thi[c : c + w], "min": l_, "time_of_min": tlo[c : c + w]}
+        if w == 3 and nmax[c] != -inf:
+            got["norm_max"], got["time_of_norm_max"] = nmax[c], tnmax[c]
         old = into.get(path)
-        if old is None or old["max"].shape != got["max"].shape:
+        if old is None or len(old["max"]) != w:
             into[path] = got
             continue
-        up = got["max"] > old["max"]
-        old["max"] = np.where(up, got["max"], old["max"])
-        old["time_of_max"] = np.where(up, got["time_of_max"], old["time_of_max"])
-        down = got["min"] < old["min"]
-        old["min"] = np.where(down, got["min"], old["min"])
-        old["time_of_min"] = np.where(down, got["time_of_min"], old["time_of_min"])
-        if "norm_max" in got and got["norm_max"] > old.get("norm_max", -np.inf):
+        for i in range(w):
+            if got["max"][i] > old["max"][i]:
+                old["max"][i], old["time_of_max"][i] = got["max"][i], got["time_of_max"][i]
+            if got["min"][i] < old["min"][i]:
+                old["min"][i], old["time_of_min"][i] = got["min"][i], got["time_of_min"][i]
+        if "norm_max" in got and got["norm_max"] > old.get("norm_max", -inf):
             old["norm_max"], old["time_of_norm_max"] = got["norm_max"], got["time_of_norm_max"]
     return into
 

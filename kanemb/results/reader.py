@@ -699,7 +699,7 @@ class Results:
     def extreme(self, spec: str, kind: str = "max") -> tuple[float, float]:
         """``(value, time [s])`` of the largest (``kind="max"``) or smallest (``"min"``) value of a
         scalar channel spec, over the samples and over every state the integration reached: the
-        integrators fold each (re)start, accepted step and sample into the series' extrema (dataset
+        integrators fold each (re)start and accepted step's end into the series' extrema (dataset
         attributes ``max``, ``time_of_max``, ``min``, ``time_of_min``, ``norm_max``,
         ``time_of_norm_max``), so a peak shorter than ``output.interval`` (a snatch load) is not
         missed. A spec without tracked extrema (a file written before they were recorded, an

@@ -77,7 +77,7 @@ def extrema(model, tracked: dict) -> dict:
     got = [tracked.get(f"/forces/{n}/tension") for n in risers]
     if not risers or any(g is None for g in got):
         return {}
-    best = max(got, key=lambda g: float(g["max"][0]))
+    best = max(got, key=lambda g: g["max"][0])
     return {
-        "/cluster/riser_tension_max": {"max": best["max"].copy(), "time_of_max": best["time_of_max"].copy()}
+        "/cluster/riser_tension_max": {"max": list(best["max"]), "time_of_max": list(best["time_of_max"])}
     }

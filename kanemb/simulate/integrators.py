@@ -160,17 +160,16 @@ def _locate(M, D, rc, t0, h, ev_active, g0, g1, xs, tol):
 
 
 @kernel
-def write_samples(M, D, rc, t, hh, t_stop, xs, buf, ext, nrow, t_sample, dt_sample):
+def write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample):
     """The samples of one step [t, t + hh] up to t_stop [s], from its dense output rc: every
     dt_sample [s] from t_sample, into buf from row nrow while it has room (xs: scratch state).
-    Every row is folded into the running extrema ext. Returns (next sample time [s], rows). One call per step, with the state evaluation and the row
+    Returns (next sample time [s], rows). One call per step, with the state evaluation and the row
     inlined: each call passes the Model and Data tuples flattened, and two calls per sample cost
     about half as much as the evaluation itself."""
     while t_sample <= t_stop and nrow < buf.shape[0]:
         dense(rc, (t_sample - t) / hh, xs)
         evaluate_state_body(t_sample, xs, M, D)
         write_row_body(M, D, t_sample, xs, buf[nrow])
-        track_extrema(ext, buf[nrow], t_sample)
         nrow += 1
         t_sample += dt_sample
     return t_sample, nrow
@@ -196,7 +195,7 @@ def _segment_start(M, D, t, x, k1, g0, ext, stats):
 
 
 @kernel(inline="always")
-def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, ext, nrow, reserve, max_steps, stats):
+def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats):
     """Before a step, for every method: at t_end, write the samples due exactly there and end the
     call (DONE); end it too when the step budget is spent (MAX_STEPS) or the buffer has only its
     reserve left (BUFFER_FULL). Returns (status, or -1 to take the step; next sample time [s]); on an
@@ -205,7 +204,6 @@ def _segment_end(M, D, t, t_end, x, t_sample, dt_sample, buf, ext, nrow, reserve
         while t_sample <= t + 1e-12 * max(1.0, abs(t)) and nrow < buf.shape[0]:
             evaluate_state(t, x, M, D)
             write_row(M, D, t, x, buf[nrow])
-            track_extrema(ext, buf[nrow], t)
             nrow += 1
             t_sample += dt_sample
         stats[3] = nrow
@@ -245,7 +243,7 @@ def _end_step(
             th_end = 1.0
     t_stop = t + th_end * hh
     if t_sample <= t_stop and nrow < buf.shape[0]:  # samples inside the step, up to the stop time
-        t_sample, nrow = write_samples(M, D, rc, t, hh, t_stop, xs, buf, ext, nrow, t_sample, dt_sample)
+        t_sample, nrow = write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample)
     if track and fired < 0:
         track_extrema(ext, ext[4], t_new)
     if fired >= 0:
@@ -279,8 +277,9 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_active, g0
 
     S.method 0 = DOPRI5 (adaptive; h is the first trial step), 1 = RK4 (fixed step h). Samples every
     S.dt_sample from t_sample into buf (rows of `write_row`); ext: the running extrema of the rows
-    (kanemb.description.recording.new_extrema), folded at every (re)start, accepted step end and
-    sample, so a peak between two samples is kept (an ext of no columns: nothing tracked); ev_active, g0, g1: the events.
+    (kanemb.description.recording.new_extrema), folded at every (re)start and accepted step end, so
+    a peak between two samples is kept (an ext of no columns: nothing tracked; the samples' own
+    extremes are taken from the rows by the reader); ev_active, g0, g1: the events.
     W: work array (work_rows(S.method, n), n). stats: int64 [steps, rejected, evaluations, rows written, event index] and
     optionally a sixth entry, the resume flag: when it is 1, the call continues the previous one
     (BUFFER_FULL or MAX_STEPS) with the same W, g0 and g1, so the first derivative and the event
@@ -304,7 +303,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_active, g0
         W[15, 0] = 0.0
     while True:
         status, t_sample = _segment_end(
-            M, D, t, t_end, x, t_sample, dt_sample, buf, ext, nrow, reserve, max_steps, stats
+            M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
         )
         if status >= 0:
             return status, t, h, t_sample
@@ -559,7 +558,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_activ
         book[4] = 0.0
     while True:
         status, t_sample = _segment_end(
-            M, D, t, t_end, x, t_sample, dt_sample, buf, ext, nrow, reserve, max_steps, stats
+            M, D, t, t_end, x, t_sample, dt_sample, buf, nrow, reserve, max_steps, stats
         )
         if status >= 0:
             return status, t, h, t_sample

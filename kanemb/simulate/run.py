@@ -321,6 +321,7 @@ def simulate(
     status = "complete"
     error = None
     budget = 200  # steps per integrator call, adapted to SLICE_SECONDS of wall time
+    tracking = None  # (extrema, layout, model) of the integrator calls since the rows last changed
     try:
         x = np.array(model.x0 if x0 is None else x0, dtype=float)
         t = 0.0
@@ -337,7 +338,11 @@ def simulate(
             if model is not declared:
                 layout, ncol = layout0 if declared is None else row_layout(model)
                 sink.declare(model, layout)
-                ext = new_extrema(layout, ncol)
+                if tracking is None or layout != tracking[1]:
+                    if tracking is not None:  # the rows change: keep what the last ones reached
+                        sink.fold_extrema(*tracking)
+                    ext = new_extrema(layout, ncol)
+                tracking = (ext, layout, model)
                 ga = group_attrs_of(model)
                 for g, a in ga.items():
                     if g not in gattrs:
@@ -435,7 +440,6 @@ def simulate(
             stats_total["evaluations"] += int(st[2])
             stats_total["segments"] += 1
             sink.append(buf[: st[3]], layout, model)
-            sink.fold_extrema(ext, layout, model)
             if recorder is not None:
                 recorder.tick()
             if progress is not None:
@@ -480,6 +484,8 @@ def simulate(
         error.__cause__ = e
     finally:
         stats_total["wall_time"] = _time.perf_counter() - wall0
+        if tracking is not None:  # once per layout, not per call: a fold is Python work per series
+            sink.fold_extrema(*tracking)
         if recorder is not None:
             try:
                 with _signals_deferred():

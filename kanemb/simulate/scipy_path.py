@@ -12,13 +12,13 @@ from scipy.integrate import solve_ivp
 
 from kanemb.kernels.rhs import evaluate_state
 from kanemb.simulate import integrators as I
-from kanemb.simulate.sampling import track_extrema, track_state, write_row
+from kanemb.simulate.sampling import track_state, write_row
 
 
 def scipy_segment(model, D, S, method, x, t, t_end, h, t_sample, buf, ext, active, g0, g1, W, stats):
     """integrate_segment's contract on solve_ivp: S is the SolverSettings record (rtol, atol, hmax,
     dt_sample, reserve), method the solver name "scipy-<solve_ivp method>". The extrema ext are
-    folded at the start, at solve_ivp's accepted steps up to the stop time and at the samples."""
+    folded at the start and at solve_ivp's accepted steps up to the stop time."""
     rtol, atol, hmax, dt_sample, reserve = S.rtol, S.atol, S.hmax, S.dt_sample, S.reserve
     M = model.arrays
     ne = len(model.events)
@@ -72,7 +72,6 @@ def scipy_segment(model, D, S, method, x, t, t_end, h, t_sample, buf, ext, activ
         xs = np.ascontiguousarray(sol.sol(t_sample))
         evaluate_state(t_sample, xs, M, D)
         write_row(M, D, t_sample, xs, buf[nrow])
-        track_extrema(ext, buf[nrow], t_sample)
         nrow += 1
         t_sample += dt_sample
     stats[3] = nrow
