@@ -41,7 +41,15 @@ SPRING_TABLE = ParamTable(
         Param("damping", "float", 0.0, "N s/m", "Damping coefficient c.", check="nonnegative"),
         Param("natural_length", "float", 0.0, "m", "Natural (unstretched) length L0.", check="nonnegative"),
         Param("preload", "float", 0.0, "N", "Tension at the natural length."),
-        Param("tension_only", "bool", False, "", "Carry no compression (a line or riser that goes slack)."),
+        Param(
+            "tension_only",
+            "bool",
+            False,
+            "",
+            "Carry no compression (a line or riser that goes slack). When the line comes taut at a "
+            "closing rate the damper's part makes the tension jump to c times that rate (the snatch "
+            "peak of a linear spring-damper line).",
+        ),
     ],
     doc="Linear spring-damper between two points of two bodies.",
 )
@@ -62,7 +70,15 @@ JOINT_SPRING_TABLE = ParamTable(
         Param("damping", "float", 0.0, "N s/m or N m s/rad", "Damping coefficient c.", check="nonnegative"),
         Param("rest", "float", 0.0, "m or rad", "Coordinate value at which the spring force is the preload."),
         Param("preload", "float", 0.0, "N or N m", "Force at the rest coordinate."),
-        Param("tension_only", "bool", False, "", "Act only when stretched beyond rest (slack otherwise)."),
+        Param(
+            "tension_only",
+            "bool",
+            False,
+            "",
+            "Act only when stretched beyond rest (slack otherwise). When it comes taut at a closing "
+            "rate the damper's part makes the force jump to c times that rate (the snatch peak of a "
+            "linear spring-damper riser).",
+        ),
     ],
     doc="Spring-damper on a joint coordinate (e.g. the riser stretch of a prismatic joint).",
 )
