@@ -4,7 +4,7 @@
 # Keys are the model file's key paths; parameters.* change the named parameters before evaluation,
 # so everything that depends on them (inertia, drag areas, geometry) follows.
 # Solver: the model file's dopri5 at rtol = atol = 1e-6. `method: ros34pw2` (the stiff Rosenbrock
-# W-method) is about 1.9x slower here and at this tolerance less accurate on a few snatch peaks: in
+# W-method) is about 1.9x slower here: in
 # steady descent dopri5's steps are held by the accuracy of the riser's stretch rate (a stiff mode the
 # tension follows), inside its stability limit, and the order-3 ros34pw2 takes smaller ones
 # (benchmarks/README.md, "Studies of the real system"; python benchmarks/step_control.py; a
