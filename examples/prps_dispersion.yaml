@@ -4,9 +4,9 @@
 # Keys are the model file's key paths; parameters.* change the named parameters before evaluation,
 # so everything that depends on them (inertia, drag areas, geometry) follows.
 # Solver: the model file's dopri5 at rtol = atol = 1e-6. `method: ros34pw2` (the stiff Rosenbrock
-# W-method) is about 1.9x slower here: in
-# steady descent dopri5's steps are held by the accuracy of the riser's stretch rate (a stiff mode the
-# tension follows), inside its stability limit, and the order-3 ros34pw2 takes smaller ones
+# W-method) is about 1.9x slower here: in steady descent dopri5's steps are held by the accuracy of
+# the riser's stretch rate (a stiff mode the tension follows), inside its stability limit, and the
+# order-3 ros34pw2 takes smaller ones
 # (benchmarks/README.md, "Studies of the real system"; python benchmarks/step_control.py; a
 # 1000-run variant: python benchmarks/prps_study.py).
 name: prps_dispersion
