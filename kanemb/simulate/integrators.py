@@ -289,7 +289,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_active, g0
     Returns (status, t, h, t_sample).
     """
     method, rtol, atol, hmax, hmin = S.method, S.rtol, S.atol, S.hmax, S.hmin
-    dt_sample, reserve, max_steps, tol_event = S.dt_sample, S.reserve, S.max_steps, S.tol_event
+    dt_sample, reserve, max_steps, tol_ev = S.dt_sample, S.reserve, S.max_steps, S.tol_event
     n = x.shape[0]
     k1, k2, k3, k4, k5, k6, k7 = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
     xs, xn = W[7], W[8]
@@ -435,25 +435,7 @@ def integrate_segment(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_active, g0
         stats[0] += 1
         t_new = t + hh
         fired, t_stop, t_sample, nrow = _end_step(
-            M,
-            D,
-            rc,
-            t,
-            hh,
-            x,
-            xn,
-            xs,
-            k1,
-            k7,
-            ev_active,
-            g0,
-            g1,
-            buf,
-            ext,
-            nrow,
-            t_sample,
-            dt_sample,
-            tol_event,
+            M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, ext, nrow, t_sample, dt_sample, tol_ev
         )
         if fired >= 0:
             stats[3] = nrow
@@ -539,7 +521,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_activ
     order like the method. Events and samples as in integrate_segment. Returns (status, t, h, t_sample).
     """
     rtol, atol, hmax, hmin = S.rtol, S.atol, S.hmax, S.hmin
-    dt_sample, reserve, max_steps, tol_event = S.dt_sample, S.reserve, S.max_steps, S.tol_event
+    dt_sample, reserve, max_steps, tol_ev = S.dt_sample, S.reserve, S.max_steps, S.tol_event
     n = x.shape[0]
     k1, u1, u2, u3, u4 = W[0], W[1], W[2], W[3], W[4]
     xs, xn, fs, k7 = W[5], W[6], W[7], W[8]
@@ -676,25 +658,7 @@ def integrate_segment_rosw(M, D, S, x, t, t_end, h, t_sample, buf, ext, ev_activ
         stats[0] += 1
         t_new = t + hh
         fired, t_stop, t_sample, nrow = _end_step(
-            M,
-            D,
-            rc,
-            t,
-            hh,
-            x,
-            xn,
-            xs,
-            k1,
-            k7,
-            ev_active,
-            g0,
-            g1,
-            buf,
-            ext,
-            nrow,
-            t_sample,
-            dt_sample,
-            tol_event,
+            M, D, rc, t, hh, x, xn, xs, k1, k7, ev_active, g0, g1, buf, ext, nrow, t_sample, dt_sample, tol_ev
         )
         if fired >= 0:
             stats[3] = nrow
