@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from kanemb.description.errors import ModelError
 from kanemb.description.joint import COORD_UNITS
 from kanemb.description.system import SOLVER_TABLE
@@ -96,8 +98,6 @@ def new_extrema(layout, ncol):
     >>> ext.shape, ext[EXT_IS_VEC3].tolist()
     ((8, 5), [0.0, 1.0, 0.0, 0.0, 0.0])
     """
-    import numpy as np  # lazy: the description layer imports without numpy work at module load
-
     ext = np.full((EXTREMA_ROWS, ncol), np.nan)
     ext[EXT_MAX] = -np.inf
     ext[EXT_MIN] = np.inf

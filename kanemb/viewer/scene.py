@@ -311,7 +311,7 @@ def load_results(path: str | Path, label: str | None = None) -> Results:
 
 
 def _peak(reader, spec: str) -> tuple[float, float] | None:
-    value, when = reader.extreme(spec, "max") if hasattr(reader, "extreme") else (np.nan, np.nan)
+    value, when = reader.extreme(spec, "max")
     return (float(value), float(when)) if np.isfinite(value) else None
 
 
