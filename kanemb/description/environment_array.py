@@ -8,6 +8,9 @@ names). The models themselves are described in kanemb.environment's docstring.
 >>> env = pack_environment(wind={"velocity": [5.0, 0.0, 0.0]})
 >>> env[_WIND : _WIND + 3].tolist(), env[_G : _G + 3].tolist()
 ([5.0, 0.0, 0.0], [0.0, 0.0, -9.80665])
+
+Compiled into kernels: this file is in the kernel-source digest (kanemb.kernels.jit), since
+numba freezes module-level constants (the environment array's layout) into the compiled code.
 """
 
 from __future__ import annotations

@@ -9,6 +9,9 @@ keys from here. A new joint type is one row here plus its relative kinematics in
 [('free', 7, 6), ('ball', 4, 3)]
 >>> BY_NAME["prismatic"].q_units
 ('m',)
+
+Compiled into kernels: this file is in the kernel-source digest (kanemb.kernels.jit), since
+numba freezes module-level constants (the joint-type codes) into the compiled code.
 """
 
 from __future__ import annotations

@@ -15,6 +15,9 @@ kanemb.simulate.run re-exports them.
 >>> s.add_joint(kb.Joint("free", type="free", parent="world", child="ball"))
 >>> [path for path, *_ in row_layout(pack_system(s))[0]][-2:]
 ['/joints/free/q', '/joints/free/u']
+
+Compiled into kernels: this file is in the kernel-source digest (kanemb.kernels.jit), since
+numba freezes module-level constants (BODY_COLS and the rows of the extrema array) into the compiled code.
 """
 
 from __future__ import annotations
@@ -121,7 +124,8 @@ def fold_extrema(ext, layout, into):
     """
     # Plain Python on lists: a fold runs once per row layout of a run, and numpy calls per series
     # cost about 35 us each (2.3 ms for the PRPS's 63 series).
-    hi, thi, lo, tlo, nmax, tnmax = (ext[r].tolist() for r in (0, 1, 2, 3, 5, 6))
+    rows = (EXT_MAX, EXT_T_MAX, EXT_MIN, EXT_T_MIN, EXT_NORM_MAX, EXT_T_NORM_MAX)
+    hi, thi, lo, tlo, nmax, tnmax = (ext[r].tolist() for r in rows)
     inf = math.inf
     for path, c, w, _unit in layout:
         h, l_ = hi[c : c + w], lo[c : c + w]

@@ -4,6 +4,9 @@ packs the choice into the Model arrays as `dyn_path`, and kanemb.kernels.dynamic
 The model file's `solver.dynamics` is `dense` (the mass matrix by composite inertias, factored on
 the tree's sparsity), `recursive` (the articulated-body recursion) or `auto`: the path a cost model
 of both expects faster for the model's tree (`use_recursive`). Both solve the same equations.
+
+Compiled into kernels: this file is in the kernel-source digest (kanemb.kernels.jit), since
+numba freezes module-level constants (the solver path codes) into the compiled code.
 """
 
 from __future__ import annotations

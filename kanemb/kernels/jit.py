@@ -74,7 +74,12 @@ def kernel_sources_digest() -> str:
     return h.hexdigest()
 
 
-_MARKERS = (b"kanemb.kernels.jit import kernel", b"kanemb.forces.family import")
+_MARKERS = (
+    b"kanemb.kernels.jit import kernel",
+    b"kanemb.forces.family import",
+    # description modules whose constants kernels compile in (joint types, solver paths, row layout)
+    b"Compiled into kernels: this file is in the kernel-source digest",
+)
 
 
 def kernel_source_files() -> list[str]:
@@ -85,6 +90,8 @@ def kernel_source_files() -> list[str]:
     True
     >>> any(p.endswith("warmup.py") for p in kernel_source_files())  # imports jit, defines no kernel
     False
+    >>> any(p.endswith(os.path.join("description", "recording.py")) for p in kernel_source_files())
+    True
     """
     out = []
     for path in sorted(glob.glob(os.path.join(_PACKAGE, "**", "*.py"), recursive=True)):

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
+from kanemb.description.recording import EXT_ROW
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.kinematics import normalize_quaternions
 from kanemb.kernels.rhs import evaluate_state, evaluate_state_body, rhs, rhs_body
@@ -234,7 +235,7 @@ def _end_step(
     # unless an event cuts the step (the state past an event, before its actions, was never reached).
     track = ext.shape[1] > 0
     if track:
-        write_row(M, D, t_new, xn, ext[4])
+        write_row(M, D, t_new, xn, ext[EXT_ROW])
     if ne > 0:
         for i in range(ne):
             g1[i] = _event_g(M, D, i, t_new, xn)  # D holds the evaluation at (t_new, xn)
@@ -245,7 +246,7 @@ def _end_step(
     if t_sample <= t_stop and nrow < buf.shape[0]:  # samples inside the step, up to the stop time
         t_sample, nrow = write_samples(M, D, rc, t, hh, t_stop, xs, buf, nrow, t_sample, dt_sample)
     if track and fired < 0:
-        track_extrema(ext, ext[4], t_new)
+        track_extrema(ext, ext[EXT_ROW], t_new)
     if fired >= 0:
         dense(rc, th_end, x)
         normalize_quaternions(M, x)

@@ -107,7 +107,7 @@ class _Sink:
         self.last_time = -math.inf
         self.events = []
         self._derived = frozenset()
-        # {series path: {key: value}} over every (re)start, accepted step and sample of the run
+        # {series path: {key: value}} over every (re)start and accepted step's end of the run
         # (kanemb.description.recording.fold_extrema); written with the series at the end
         self.extrema: dict[str, dict] = {}
 

@@ -9,7 +9,17 @@ from __future__ import annotations
 
 import math
 
-from kanemb.description.recording import BODY_COLS  # noqa: F401  (columns per body, one definition)
+from kanemb.description.recording import (  # the rows of the extrema array
+    BODY_COLS,  # noqa: F401  (columns per body, one definition)
+    EXT_IS_VEC3,
+    EXT_MAX,
+    EXT_MIN,
+    EXT_NORM_MAX,
+    EXT_ROW,
+    EXT_T_MAX,
+    EXT_T_MIN,
+    EXT_T_NORM_MAX,
+)
 from kanemb.kernels.jit import kernel
 from kanemb.kernels.rhs import family_outputs
 from kanemb.kernels.rotation import matrix_to_quat
@@ -59,25 +69,24 @@ def write_row_body(M, D, t, x, row):
 
 @kernel
 def track_extrema(ext, row, t):
-    """Fold one recorded row at time t [s] into the running extrema ext (rows as in
-    kanemb.description.recording: max, its time, min, its time, scratch row, largest norm of a
-    3-vector series and its time, the 3-vector marks). NaN values never count (comparisons with NaN
-    are false). An ext with no columns tracks nothing (a caller that records nothing)."""
+    """Fold one recorded row at time t [s] into the running extrema ext (its rows:
+    kanemb.description.recording.new_extrema). NaN values never count (comparisons with NaN are
+    false). An ext with no columns tracks nothing (a caller that records nothing)."""
     if ext.shape[1] == 0:
         return
     for c in range(1, row.shape[0]):
         v = row[c]
-        if v > ext[0, c]:
-            ext[0, c] = v
-            ext[1, c] = t
-        if v < ext[2, c]:
-            ext[2, c] = v
-            ext[3, c] = t
-        if ext[7, c] != 0.0:
+        if v > ext[EXT_MAX, c]:
+            ext[EXT_MAX, c] = v
+            ext[EXT_T_MAX, c] = t
+        if v < ext[EXT_MIN, c]:
+            ext[EXT_MIN, c] = v
+            ext[EXT_T_MIN, c] = t
+        if ext[EXT_IS_VEC3, c] != 0.0:
             s = math.sqrt(row[c] * row[c] + row[c + 1] * row[c + 1] + row[c + 2] * row[c + 2])
-            if s > ext[5, c]:
-                ext[5, c] = s
-                ext[6, c] = t
+            if s > ext[EXT_NORM_MAX, c]:
+                ext[EXT_NORM_MAX, c] = s
+                ext[EXT_T_NORM_MAX, c] = t
 
 
 @kernel
@@ -86,7 +95,7 @@ def track_state(M, D, t, x, ext):
     accepted step's end, a (re)start); the row is formed in ext's scratch row."""
     if ext.shape[1] == 0:
         return
-    row = ext[4]
+    row = ext[EXT_ROW]
     write_row_body(M, D, t, x, row)
     track_extrema(ext, row, t)
 
